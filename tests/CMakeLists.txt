@@ -1,0 +1,15 @@
+include(GoogleTest)
+
+add_executable(interplay_tests
+  test_geometry.cpp
+  test_map_builder.cpp
+  test_support.cpp
+)
+target_link_libraries(interplay_tests PRIVATE interplay::engine GTest::gtest GTest::gtest_main
+                                              nlohmann_json::nlohmann_json interplay_warnings)
+# Tests that read ../shared/data skip (with a message) when it is absent.
+target_compile_definitions(interplay_tests PRIVATE
+  INTERPLAY_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
+  INTERPLAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(interplay_tests DISCOVERY_TIMEOUT 60)
+
