@@ -3,6 +3,8 @@ include(GoogleTest)
 add_executable(interplay_tests
   test_geometry.cpp
   test_map_builder.cpp
+  test_osm_loader.cpp
+  test_json_map.cpp
   test_support.cpp
 )
 target_link_libraries(interplay_tests PRIVATE interplay::engine GTest::gtest GTest::gtest_main
