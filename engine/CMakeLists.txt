@@ -21,6 +21,9 @@ add_library(interplay_engine
   src/osm_loader.cpp
   src/json_map.cpp
   src/map_io.cpp
+  src/lane_matching.cpp
+  src/routes.cpp
+  src/route_relations.cpp
   ${_builtin_cpp}
 )
 add_library(interplay::engine ALIAS interplay_engine)

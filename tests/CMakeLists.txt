@@ -5,6 +5,9 @@ add_executable(interplay_tests
   test_map_builder.cpp
   test_osm_loader.cpp
   test_json_map.cpp
+  test_lane_matching.cpp
+  test_routes.cpp
+  test_route_relations.cpp
   test_support.cpp
 )
 target_link_libraries(interplay_tests PRIVATE interplay::engine GTest::gtest GTest::gtest_main

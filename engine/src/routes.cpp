@@ -1,0 +1,108 @@
+#include "interplay/routes.hpp"
+
+#include "interplay/error.hpp"
+
+#include <algorithm>
+#include <deque>
+#include <set>
+
+namespace interplay {
+
+std::size_t Route::laneAt(double s_m) const {
+  if (lanes.empty()) return 0;
+  const auto it = std::upper_bound(lane_start_s_m.begin(), lane_start_s_m.end() - 1, s_m);
+  const auto k = static_cast<std::size_t>(it - lane_start_s_m.begin());
+  return std::min(k == 0 ? 0 : k - 1, lanes.size() - 1);
+}
+
+double Route::speedLimitAt(const Map& map, double s_m) const {
+  return map.lane(lanes[laneAt(s_m)]).speed_limit_mps;
+}
+
+Route makeRoute(const Map& map, std::vector<LaneIndex> lanes, double start_s_m) {
+  if (lanes.empty()) throw InputError(map.source() + ": a route needs at least one lane");
+  Route r;
+  std::vector<Vec2> pts;
+  double s = 0.0;
+  for (std::size_t k = 0; k < lanes.size(); ++k) {
+    const Lane& lane = map.lane(lanes[k]);
+    if (k > 0) {
+      const Lane& prev = map.lane(lanes[k - 1]);
+      if (std::find(prev.successors.begin(), prev.successors.end(), lanes[k]) == prev.successors.end())
+        throw InputError(map.source() + ": lane " + std::to_string(lane.id) + " does not follow lane " +
+                         std::to_string(prev.id) + "; not a route");
+    }
+    r.lane_start_s_m.push_back(s);
+    for (const StopLine& sl : lane.stop_lines) r.stops.push_back({s + sl.s_m, sl.must_stop, sl.source_id, lanes[k]});
+    pts = concatenate(pts, lane.centerline.points());
+    s += lane.length();
+  }
+  r.lane_start_s_m.push_back(s);
+  r.path = Polyline(std::move(pts));
+  // Joints of lanes that do not meet exactly change the joined length a little; rescale so that the
+  // lane starts agree with the path's own arc length.
+  const double scale = r.path.length() / s;
+  for (double& x : r.lane_start_s_m) x *= scale;
+  for (RouteStop& st : r.stops) st.s_m *= scale;
+  r.start_s_m = std::clamp(start_s_m, 0.0, map.lane(lanes.front()).length()) * scale;
+  r.lanes = std::move(lanes);
+  return r;
+}
+
+RouteSet searchRoutes(const Map& map, LaneIndex start_lane, double start_s_m, const RouteSearchOptions& options) {
+  RouteSet out;
+  const Lane& first = map.lane(start_lane);
+  struct Partial {
+    std::vector<LaneIndex> lanes;
+    double ahead_m;  // distance covered ahead of the start position
+  };
+  std::deque<Partial> queue;
+  queue.push_back({{start_lane}, first.length() - std::clamp(start_s_m, 0.0, first.length())});
+  while (!queue.empty()) {
+    Partial p = std::move(queue.front());
+    queue.pop_front();
+    const Lane& last = map.lanes()[p.lanes.back()];
+    if (p.ahead_m >= options.horizon_m || last.successors.empty()) {
+      if (out.routes.size() >= options.max_routes) {
+        out.truncated = true;
+        break;
+      }
+      out.routes.push_back(makeRoute(map, std::move(p.lanes), start_s_m));
+      continue;
+    }
+    for (LaneIndex next : last.successors) {
+      Partial q{p.lanes, p.ahead_m + map.lanes()[next].length()};
+      q.lanes.push_back(next);
+      queue.push_back(std::move(q));
+    }
+    if (queue.size() > 64 * options.max_routes) {
+      out.truncated = true;
+      break;
+    }
+  }
+  return out;
+}
+
+RouteSet searchRoutes(const Map& map, const std::vector<LaneMatch>& matches, const RouteSearchOptions& options) {
+  RouteSet out;
+  std::set<std::vector<LaneIndex>> seen;
+  for (const LaneMatch& m : matches) {
+    RouteSet one = searchRoutes(map, m.lane, m.s_m, options);
+    out.truncated = out.truncated || one.truncated;
+    for (Route& r : one.routes)
+      if (seen.insert(r.lanes).second) out.routes.push_back(std::move(r));
+  }
+  return out;
+}
+
+bool routeContinues(const Route& next, const Route& prev) {
+  if (next.lanes.empty() || prev.lanes.empty()) return false;
+  const auto it = std::find(prev.lanes.begin(), prev.lanes.end(), next.lanes.front());
+  if (it == prev.lanes.end()) return false;
+  const auto k = static_cast<std::size_t>(it - prev.lanes.begin());
+  for (std::size_t i = 0; k + i < prev.lanes.size() && i < next.lanes.size(); ++i)
+    if (prev.lanes[k + i] != next.lanes[i]) return false;
+  return true;
+}
+
+}  // namespace interplay
