@@ -24,6 +24,8 @@ add_library(interplay_engine
   src/lane_matching.cpp
   src/routes.cpp
   src/route_relations.cpp
+  src/map_report.cpp
+  src/svg.cpp
   ${_builtin_cpp}
 )
 add_library(interplay::engine ALIAS interplay_engine)

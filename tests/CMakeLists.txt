@@ -8,6 +8,7 @@ add_executable(interplay_tests
   test_lane_matching.cpp
   test_routes.cpp
   test_route_relations.cpp
+  test_map_report.cpp
   test_support.cpp
 )
 target_link_libraries(interplay_tests PRIVATE interplay::engine GTest::gtest GTest::gtest_main
@@ -18,3 +19,5 @@ target_compile_definitions(interplay_tests PRIVATE
   INTERPLAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(interplay_tests DISCOVERY_TIMEOUT 60)
 
+# The command-line program, end to end.
+add_test(NAME cli.map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:interplay>)

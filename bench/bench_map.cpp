@@ -1,0 +1,69 @@
+// Benchmarks of the map layer: loading, lane matching, route search and route relations.
+// These run once per map or once per agent and step; they are not the particle hot loops.
+
+#include "interplay/json_map.hpp"
+#include "interplay/lane_matching.hpp"
+#include "interplay/map_io.hpp"
+#include "interplay/route_relations.hpp"
+#include "interplay/routes.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <numbers>
+#include <string>
+
+namespace {
+
+using namespace interplay;
+
+std::string sharedMap(const std::string& name) {
+  return std::string(INTERPLAY_SHARED_DATA_DIR) + "/interaction/maps/original/" + name + ".osm";
+}
+
+void BM_LoadBuiltinMap(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(loadBuiltinMap("intersection4"));
+}
+BENCHMARK(BM_LoadBuiltinMap)->Unit(benchmark::kMillisecond);
+
+void BM_LoadOsmMap(benchmark::State& state, const std::string& name) {
+  const std::string path = sharedMap(name);
+  if (!std::filesystem::exists(path)) {
+    state.SkipWithError(("shared data absent: " + path).c_str());
+    return;
+  }
+  std::size_t lanes = 0;
+  for (auto _ : state) {
+    const Map map = loadMap(path);
+    lanes = map.size();
+    benchmark::DoNotOptimize(lanes);
+  }
+  state.counters["lanes"] = static_cast<double>(lanes);
+}
+BENCHMARK_CAPTURE(BM_LoadOsmMap, EP0, std::string("DR_USA_Intersection_EP0"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LoadOsmMap, FT, std::string("DR_USA_Roundabout_FT"))->Unit(benchmark::kMillisecond);
+
+void BM_MatchLanes(benchmark::State& state) {
+  const Map map = loadBuiltinMap("intersection4");
+  for (auto _ : state) benchmark::DoNotOptimize(matchLanes(map, {1.75, -7.5}, std::numbers::pi / 2.0));
+}
+BENCHMARK(BM_MatchLanes);
+
+void BM_RouteSearch(benchmark::State& state) {
+  const Map map = loadBuiltinMap("intersection4");
+  const LaneIndex start = *map.find(11);
+  for (auto _ : state) benchmark::DoNotOptimize(searchRoutes(map, start, 90.0));
+}
+BENCHMARK(BM_RouteSearch);
+
+void BM_RelateRoutes(benchmark::State& state) {
+  const Map map = loadBuiltinMap("intersection4");
+  const Route a = makeRoute(map, {*map.find(11), *map.find(114), *map.find(42)}, 90.0);
+  const Route b = makeRoute(map, {*map.find(41), *map.find(142), *map.find(22)}, 90.0);
+  for (auto _ : state) benchmark::DoNotOptimize(relateRoutes(map, a, b));
+}
+BENCHMARK(BM_RelateRoutes);
+
+}  // namespace
+
+BENCHMARK_MAIN();

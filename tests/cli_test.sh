@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# End-to-end checks of the `interplay map` command: exit codes, one-line errors, JSON keys, SVG,
+# and that an existing output file is not overwritten unasked. Usage: cli_test.sh PATH_TO_INTERPLAY
+set -u
+bin="$1"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+passes=0
+check() {  # check NAME CONDITION...
+  local name="$1"; shift
+  if "$@"; then passes=$((passes + 1)); else echo "FAIL: $name"; failures=$((failures + 1)); fi
+}
+
+# The default map, as JSON: the documented keys are there.
+"$bin" map --json > "$tmp/out.json" 2> "$tmp/err.txt"
+check "builtin map exits 0" test $? -eq 0
+for key in '"lanes"' '"conflicts"' '"entry_lanes"' '"routes"' '"warnings"' '"errors"'; do
+  check "json has $key" grep -q "$key" "$tmp/out.json"
+done
+check "json lanes of intersection4" grep -q '"lanes": 20' "$tmp/out.json"
+
+# Every built-in map loads.
+for name in intersection4 tjunction roundabout; do
+  "$bin" map --map "builtin:$name" > "$tmp/$name.txt"
+  check "builtin:$name exits 0" test $? -eq 0
+  check "builtin:$name has no warnings" grep -q "warnings         0" "$tmp/$name.txt"
+done
+
+# Unreadable file: non-zero exit and a single line naming the file.
+"$bin" map --map "$tmp/missing.osm" > "$tmp/out.txt" 2> "$tmp/err.txt"
+check "missing file exits non-zero" test $? -ne 0
+check "missing file error is one line" test "$(wc -l < "$tmp/err.txt")" -eq 1
+check "missing file error names the file" grep -q "missing.osm" "$tmp/err.txt"
+
+# Not OSM at all.
+printf 'this is not xml\n' > "$tmp/garbage.osm"
+"$bin" map --map "$tmp/garbage.osm" > /dev/null 2> "$tmp/err.txt"
+check "garbage file exits non-zero" test $? -ne 0
+check "garbage error is one line" test "$(wc -l < "$tmp/err.txt")" -eq 1
+printf '<?xml version="1.0"?>\n<html><body/></html>\n' > "$tmp/page.osm"
+"$bin" map --map "$tmp/page.osm" > /dev/null 2> "$tmp/err.txt"
+check "non-OSM XML exits non-zero" test $? -ne 0
+check "non-OSM XML error names the file" grep -q "page.osm" "$tmp/err.txt"
+
+# Unknown map kind and bad origin.
+"$bin" map --map "$tmp/map.txt" > /dev/null 2> "$tmp/err.txt"
+check "unknown map kind exits non-zero" test $? -ne 0
+"$bin" map --origin 91,0 > /dev/null 2> "$tmp/err.txt"
+check "bad origin exits non-zero" test $? -ne 0
+check "bad origin names the option" grep -q -- "--origin" "$tmp/err.txt"
+
+# SVG output, and no silent overwrite.
+"$bin" map --svg "$tmp/map.svg" > /dev/null
+check "svg written" grep -q "</svg>" "$tmp/map.svg"
+echo keep > "$tmp/keep.svg"
+"$bin" map --svg "$tmp/keep.svg" > /dev/null 2> "$tmp/err.txt"
+check "existing svg refused" test $? -ne 0
+check "existing svg kept" grep -qx keep "$tmp/keep.svg"
+"$bin" map --svg "$tmp/keep.svg" --force > /dev/null
+check "existing svg replaced with --force" grep -q "</svg>" "$tmp/keep.svg"
+
+# Help names the subcommand.
+"$bin" --help > "$tmp/help.txt"
+check "help lists map" grep -q "map" "$tmp/help.txt"
+"$bin" map --help > "$tmp/help.txt"
+check "map help lists --svg" grep -q -- "--svg" "$tmp/help.txt"
+
+echo "cli: $passes passed, $failures failed"
+test "$failures" -eq 0

@@ -1,0 +1,3 @@
+add_executable(interplay interplay_main.cpp)
+target_link_libraries(interplay PRIVATE interplay::engine CLI11::CLI11 nlohmann_json::nlohmann_json
+                                        interplay_warnings)
