@@ -9,6 +9,7 @@ add_executable(interplay_tests
   test_routes.cpp
   test_route_relations.cpp
   test_map_report.cpp
+  test_shared_map_relations.cpp
   test_support.cpp
 )
 target_link_libraries(interplay_tests PRIVATE interplay::engine GTest::gtest GTest::gtest_main
