@@ -17,8 +17,8 @@ namespace {
 
 using namespace interplay;
 
-std::string sharedMap(const std::string& name) {
-  return std::string(INTERPLAY_SHARED_DATA_DIR) + "/interaction/maps/original/" + name + ".osm";
+std::string sharedMap(const std::string& relative) {
+  return std::string(INTERPLAY_SHARED_DATA_DIR) + "/" + relative;
 }
 
 void BM_LoadBuiltinMap(benchmark::State& state) {
@@ -26,22 +26,34 @@ void BM_LoadBuiltinMap(benchmark::State& state) {
 }
 BENCHMARK(BM_LoadBuiltinMap)->Unit(benchmark::kMillisecond);
 
-void BM_LoadOsmMap(benchmark::State& state, const std::string& name) {
-  const std::string path = sharedMap(name);
+void BM_LoadOsmMap(benchmark::State& state, const std::string& relative, double lat0, double lon0) {
+  const std::string path = sharedMap(relative);
+  MapLoadOptions options;
+  options.origin_lat_deg = lat0;
+  options.origin_lon_deg = lon0;
   if (!std::filesystem::exists(path)) {
     state.SkipWithError(("shared data absent: " + path).c_str());
     return;
   }
   std::size_t lanes = 0;
   for (auto _ : state) {
-    const Map map = loadMap(path);
+    const Map map = loadMap(path, options);
     lanes = map.size();
     benchmark::DoNotOptimize(lanes);
   }
   state.counters["lanes"] = static_cast<double>(lanes);
 }
-BENCHMARK_CAPTURE(BM_LoadOsmMap, EP0, std::string("DR_USA_Intersection_EP0"))->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_LoadOsmMap, FT, std::string("DR_USA_Roundabout_FT"))->Unit(benchmark::kMillisecond);
+#define INTERPLAY_BENCH_INTERACTION_MAP(NAME) \
+  BENCHMARK_CAPTURE(BM_LoadOsmMap, NAME, std::string("interaction/maps/original/" #NAME ".osm"), 0.0, 0.0) \
+      ->Unit(benchmark::kMillisecond)
+INTERPLAY_BENCH_INTERACTION_MAP(DR_USA_Intersection_EP0);
+INTERPLAY_BENCH_INTERACTION_MAP(DR_USA_Roundabout_FT);
+INTERPLAY_BENCH_INTERACTION_MAP(DR_DEU_Roundabout_OF);
+INTERPLAY_BENCH_INTERACTION_MAP(TC_BGR_Intersection_VA);
+INTERPLAY_BENCH_INTERACTION_MAP(DR_CHN_Merging_ZS);
+INTERPLAY_BENCH_INTERACTION_MAP(DR_DEU_Merging_MT);
+BENCHMARK_CAPTURE(BM_LoadOsmMap, mapping_example, std::string("lanelet2/mapping_example.osm"), 49.0, 8.4)
+    ->Unit(benchmark::kMillisecond);
 
 void BM_MatchLanes(benchmark::State& state) {
   const Map map = loadBuiltinMap("intersection4");
