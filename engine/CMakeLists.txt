@@ -26,6 +26,7 @@ add_library(interplay_engine
   src/route_relations.cpp
   src/map_report.cpp
   src/svg.cpp
+  src/config.cpp
   ${_builtin_cpp}
 )
 add_library(interplay::engine ALIAS interplay_engine)
@@ -33,5 +34,5 @@ target_include_directories(interplay_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_include_directories(interplay_engine PRIVATE ${GeographicLib_INCLUDE_DIRS})
 target_link_libraries(interplay_engine
-  PUBLIC Eigen3::Eigen interplay::kernels
+  PUBLIC Eigen3::Eigen interplay::kernels TBB::tbb
   PRIVATE pugixml::pugixml nlohmann_json::nlohmann_json ${GeographicLib_LIBRARIES} interplay_warnings)

@@ -10,9 +10,14 @@ add_executable(interplay_tests
   test_route_relations.cpp
   test_map_report.cpp
   test_shared_map_relations.cpp
+  test_random.cpp
+  test_resample.cpp
+  test_weight.cpp
+  test_action_model.cpp
+  test_config.cpp
   test_support.cpp
 )
-target_link_libraries(interplay_tests PRIVATE interplay::engine GTest::gtest GTest::gtest_main
+target_link_libraries(interplay_tests PRIVATE interplay::engine TBB::tbb GTest::gtest GTest::gtest_main
                                               nlohmann_json::nlohmann_json interplay_warnings)
 # Tests that read ../shared/data skip (with a message) when it is absent.
 target_compile_definitions(interplay_tests PRIVATE

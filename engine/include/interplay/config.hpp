@@ -1,0 +1,63 @@
+#pragma once
+// Configuration of the scene filter: the paper's Table II as the "paper" preset, every parameter
+// overridable from a JSON file (docs/config.md). Unknown keys are errors, so typos do not pass.
+
+#include "interplay/kernels/action_model.hpp"
+
+#include <cstddef>
+#include <cstdint>
+#include <numbers>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace interplay {
+
+/// Standard deviations of the four kinematic components [x, y, theta, v].
+struct StateSigma {
+  double x_m = 0.0;
+  double y_m = 0.0;
+  double theta_rad = 0.0;
+  double v_mps = 0.0;
+};
+
+/// Everything the scene filter needs to know besides the map.
+struct FilterConfig {
+  std::string preset = "paper";
+  std::size_t particles = 1000;                ///< N
+  double route_horizon_m = 30.0;               ///< l_H
+  kernels::ActionParams action;                ///< action model and kinematics (dt_s = Delta T)
+  StateSigma process_noise{0.5, 0.5, 0.05, 1.5};        ///< Q: sigma_x/y, sigma_theta, sigma_v
+  StateSigma measurement_noise{15.0, 15.0, 3.14, 15.0};  ///< R: sigma_z x/y, theta, v
+  StateSigma initial_noise{1.0, 1.0, 0.03, 1.0};         ///< sigma_s: sampling around a first measurement
+  double reinjection_probability = 0.001;      ///< particles replaced by samples from the measurement
+  double agent_timeout_s = 1.0;                ///< an agent unmeasured this long is removed
+  bool maneuvers = true;                       ///< false: one maneuver per agent (no passing orders)
+  double lane_match_heading_rad = std::numbers::pi / 4.0;  ///< lane matching heading tolerance
+  double lane_match_margin_m = 0.5;            ///< lane matching lateral tolerance beyond the bounds
+  std::uint64_t seed = 1;                      ///< results are a pure function of seed and input
+  unsigned threads = 0;                        ///< worker threads; 0 = all cores
+};
+
+/// Names of the built-in presets ("paper" first).
+std::vector<std::string> presetNames();
+
+/// A built-in preset. Throws InputError for an unknown name, listing the known ones.
+FilterConfig preset(std::string_view name);
+
+/// Parses a JSON configuration: an optional "preset" (default "paper") and then overrides, e.g.
+/// {"preset": "paper", "particles": 500, "action": {"idm_accel_mps2": 1.0}}. Throws InputError
+/// naming `source_name`, the key (as a JSON path) and what was expected, for unknown keys, wrong
+/// types and out-of-range values (e.g. particles 0, negative sigmas, dt_s <= 0).
+FilterConfig parseFilterConfig(std::string_view json_text, const std::string& source_name);
+
+/// The same from a file. Throws InputError naming the file when it cannot be read.
+FilterConfig loadFilterConfig(const std::string& path);
+
+/// The whole configuration as JSON (every key, so it can be edited and read back).
+std::string toJson(const FilterConfig& config, int indent = 2);
+
+/// Throws InputError when a value is out of range (the checks parseFilterConfig applies).
+void validate(const FilterConfig& config);
+
+}  // namespace interplay

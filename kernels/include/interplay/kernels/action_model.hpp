@@ -1,0 +1,79 @@
+#pragma once
+// The influences of the paper's action model (Table I) as pure scalar functions, shared by the
+// propagate kernel and the rollouts. Units: m, s, m/s, m/s^2, rad. b_d (braking) is negative.
+
+#include <limits>
+
+namespace interplay::kernels {
+
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// Parameters of the action model and kinematics (paper Table II plus what the paper leaves open).
+struct ActionParams {
+  double dt_s = 0.2;                   ///< Delta T
+  double idm_min_gap_m = 2.0;          ///< d_d
+  double idm_time_headway_s = 0.1;     ///< T_d
+  double idm_accel_mps2 = 0.7;         ///< a_d
+  double idm_brake_mps2 = -0.5;        ///< b_d (negative)
+  double idm_delta = 4.0;              ///< delta
+  double lat_accel_max_mps2 = 2.0;     ///< a_lat^max
+  double accel_min_mps2 = -8.0;        ///< a_vd^min (not in the paper: a hard braking limit)
+  double accel_max_mps2 = 4.0;         ///< a_vd^max (not in the paper)
+  double conflict_time_gap_s = 1.0;    ///< minimum time gap kept at a conflict area (not in the paper)
+  double sigma_accel_mps2 = 1.5;       ///< sigma_a
+  double sigma_yaw_rate_rps = 0.05;    ///< sigma_thetadot
+  double lookahead_min_m = 3.0;        ///< pure-pursuit look-ahead at standstill
+  double lookahead_time_s = 1.0;       ///< look-ahead grows with speed: L = max(min, v * time)
+  double yaw_rate_max_rps = 1.5;       ///< |thetadot| limit of the lane-keeping law
+  double stopped_speed_mps = 0.5;      ///< below this near a stop line the stop is served
+  double stopped_distance_m = 3.0;     ///< "near" a stop line
+  bool interactions = true;            ///< false: the map-based model (no preceding/conflict bounds)
+};
+
+/// An acceleration range [min, max].
+struct AccelRange {
+  double min = -kInf;
+  double max = kInf;
+};
+
+/// IDM acceleration (paper eq. 4) for speed v under limit v_lim, behind a leader at bumper gap
+/// gap_m driving at v_lead. gap_m = kInf gives the free-road term a_d (1 - (v / v_lim)^delta).
+/// A gap <= 0 is treated as a tiny positive gap (maximal braking demand, finite).
+double idmAcceleration(double v, double v_lim, double gap_m, double v_lead, const ActionParams& p);
+
+/// Speed allowed by a curvature: v_rho = sqrt(a_lat_max / |kappa|); kInf for kappa = 0.
+double curvatureSpeed(double curvature_1pm, const ActionParams& p);
+
+/// Paper eq. 5: the largest acceleration for one step dt such that braking at b_d afterwards
+/// reaches v_target exactly at the given distance. distance <= 0 or an unreachable target gives
+/// the strongest braking that reaches v_target within one step, -max(v - v_target, 0) / dt.
+double reachSpeedAtDistance(double v, double v_target, double distance_m, const ActionParams& p);
+
+/// Upper bound for an agent passing AFTER another: it must not enter the conflict area before the
+/// other (constant speed v_other, d_exit_other to its exit) has left it plus the time gap. The
+/// agent may always stop at d_stop_m (its yield line or the area's entry, <= d_entry).
+/// d_exit_other <= 0 (already gone) gives no bound (kInf).
+double passAfterBound(double v, double d_entry_m, double d_stop_m, double v_other, double d_exit_other_m,
+                      const ActionParams& p);
+
+/// Lower bound for an agent passing BEFORE another: it must have left the area (d_exit) before the
+/// other (constant speed v_other) reaches its entry d_entry_other minus the time gap. Returns
+/// -kInf when the other is not coming (v_other ~ 0) or the agent has left already; accel_max when
+/// the gap cannot be kept any more.
+double passBeforeBound(double v, double d_exit_m, double v_other, double d_entry_other_m, const ActionParams& p);
+
+/// Mean acceleration from the combined range: mu = a_max - sigma_a, raised to a_min when that is
+/// below it; when the range is empty (a_min > a_max) the upper bound wins (safety before the
+/// maneuver). Clamped to the vehicle-dynamics range.
+double meanAcceleration(const AccelRange& range, const ActionParams& p);
+
+/// Kinematic state.
+struct Kinematics {
+  double x = 0.0, y = 0.0, theta = 0.0, v = 0.0;
+};
+
+/// Paper eq. 2 without noise: theta' = theta + thetadot dt; x' = x + (v dt + a dt^2 / 2) cos theta';
+/// y' likewise; v' = v + a dt, never below 0 (a stop within the step shortens the distance).
+Kinematics integrate(const Kinematics& k, double accel, double yaw_rate, double dt_s);
+
+}  // namespace interplay::kernels

@@ -1,0 +1,101 @@
+// Measurement likelihood weighting.
+//
+// The per-particle sum runs over agent slots in slot order and each particle is written by exactly
+// one task, so the result does not depend on the thread count. Both entry points share one inline
+// density routine, so the parallel kernel is bit-identical to a scalar loop over
+// measurementLogLikelihood.
+
+#include "interplay/kernels/weight.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace interplay::kernels {
+namespace {
+
+constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+/// Particles per task; chosen like kBlock in resample.hpp (the result does not depend on it).
+constexpr std::size_t kGrain = 256;
+/// Up to this many particles the kernel runs serially: the work (~10 us at N = 1000, K = 3) is
+/// comparable to waking TBB workers. Timing only; every particle's value is the same either way.
+constexpr std::size_t kSerialParticles = 1024;
+
+/// Quantities of the Gaussian that do not depend on the state, computed once per call.
+struct Density {
+  double log_norm;  // sum over the 4 dimensions of -log(sigma) - log(2 pi) / 2
+  double inv_x, inv_y, inv_theta, inv_v;  // 1 / sigma
+};
+
+Density makeDensity(const MeasurementSigma& s) {
+  const double half_log_2pi = 0.5 * std::log(2.0 * std::numbers::pi);
+  return {-(std::log(s.x) + std::log(s.y) + std::log(s.theta) + std::log(s.v)) - 4.0 * half_log_2pi,
+          1.0 / s.x, 1.0 / s.y, 1.0 / s.theta, 1.0 / s.v};
+}
+
+/// Angle difference wrapped to (-pi, pi]. remainder() is exact and returns [-pi, pi]; the common
+/// in-range case skips it (remainder would return a unchanged, so the result is the same bits).
+inline double wrapAngle(double a) {
+  if (a > -std::numbers::pi && a <= std::numbers::pi) return a;
+  double r = std::remainder(a, 2.0 * std::numbers::pi);
+  if (r <= -std::numbers::pi) r += 2.0 * std::numbers::pi;
+  return r;
+}
+
+inline double logDensity(double x, double y, double theta, double v, const AgentMeasurement& z, const Density& d) {
+  const double ex = (x - z.x) * d.inv_x;
+  const double ey = (y - z.y) * d.inv_y;
+  const double et = wrapAngle(theta - z.theta) * d.inv_theta;
+  const double ev = (v - z.v) * d.inv_v;
+  const double ll = d.log_norm - 0.5 * (ex * ex + ey * ey + et * et + ev * ev);
+  // A non-finite state (or measurement) makes the particle impossible rather than NaN.
+  return std::isnan(ll) ? kNegInf : ll;
+}
+
+bool validSigma(double s) { return std::isfinite(s) && s > 0.0; }
+
+}  // namespace
+
+double measurementLogLikelihood(double x, double y, double theta, double v, const AgentMeasurement& z,
+                                const MeasurementSigma& sigma) {
+  return logDensity(x, y, theta, v, z, makeDensity(sigma));
+}
+
+void addMeasurementLogLikelihood(ParticleStore& store, std::span<const AgentMeasurement> z,
+                                 const MeasurementSigma& sigma) {
+  const std::size_t n = store.particles(), agents = store.agents();
+  if (z.size() != agents)
+    throw std::invalid_argument("addMeasurementLogLikelihood: " + std::to_string(z.size()) +
+                                " measurements for " + std::to_string(agents) + " agent slots");
+  if (!validSigma(sigma.x) || !validSigma(sigma.y) || !validSigma(sigma.theta) || !validSigma(sigma.v))
+    throw std::invalid_argument("addMeasurementLogLikelihood: measurement sigmas must be positive and finite");
+  const Density d = makeDensity(sigma);
+
+  const auto body = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p < end; ++p) {
+      double sum = 0.0;
+      for (std::size_t k = 0; k < agents; ++k) {
+        if (!z[k].present) continue;
+        const std::size_t i = store.at(k, p);
+        sum += logDensity(store.x[i], store.y[i], store.theta[i], store.v[i], z[k], d);
+      }
+      const double lw = store.log_weight[p] + sum;
+      // -inf + (+inf) or a NaN weight coming in: the particle is impossible, never NaN.
+      store.log_weight[p] = std::isnan(lw) ? kNegInf : lw;
+    }
+  };
+  if (n <= kSerialParticles) {
+    body(0, n);
+    return;
+  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain),
+                    [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
+}
+
+}  // namespace interplay::kernels
