@@ -27,6 +27,8 @@ add_library(interplay_engine
   src/map_report.cpp
   src/svg.cpp
   src/config.cpp
+  src/scene_tables_build.cpp
+  src/scene_filter.cpp
   ${_builtin_cpp}
 )
 add_library(interplay::engine ALIAS interplay_engine)

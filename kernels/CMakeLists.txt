@@ -3,6 +3,7 @@ add_library(interplay_kernels
   src/action_model.cpp
   src/resample.cpp
   src/weight.cpp
+  src/propagate.cpp
 )
 add_library(interplay::kernels ALIAS interplay_kernels)
 target_include_directories(interplay_kernels PUBLIC

@@ -15,6 +15,9 @@ add_executable(interplay_tests
   test_weight.cpp
   test_action_model.cpp
   test_config.cpp
+  test_propagate.cpp
+  test_scene_filter.cpp
+  reference_propagate.cpp
   test_support.cpp
 )
 target_link_libraries(interplay_tests PRIVATE interplay::engine TBB::tbb GTest::gtest GTest::gtest_main

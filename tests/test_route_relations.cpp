@@ -109,12 +109,16 @@ TEST_F(RelationsOnIntersection, IdenticalRoutesAreOneIdenticalPart) {
   EXPECT_NEAR(rel.parts[0].a_end_s_m, r.length(), 1e-9);
 }
 
-TEST_F(RelationsOnIntersection, MainRoadLeftTurnAgainstOncomingTrafficIsNegotiated) {
-  // Both lanes are priority lanes of the same element: the map does not order them.
+TEST_F(RelationsOnIntersection, MainRoadLeftTurnGivesWayToOncomingTraffic) {
+  // Both lanes are priority lanes of the same element; the left turn yields to the oncoming car.
   const RouteRelation rel = relateRoutes(map, route({41, 143, 32}), route({21, 124, 42}));
   ASSERT_EQ(rel.conflicts.size(), 1u);
   EXPECT_EQ(rel.conflicts[0].kind, RelationKind::Crossing);
-  EXPECT_EQ(rel.conflicts[0].priority, ConflictPriority::None);
+  EXPECT_EQ(rel.conflicts[0].priority, ConflictPriority::B);
+  EXPECT_EQ(rel.conflicts[0].source, PrioritySource::TurnRule);
+  // Opposite left turns that overlap are still negotiated.
+  const RouteRelation lefts = relateRoutes(map, route({41, 143, 32}), route({21, 121, 12}));
+  for (const ConflictArea& c : lefts.conflicts) EXPECT_NE(c.source, PrioritySource::TurnRule);
 }
 
 TEST_F(RelationsOnIntersection, RuleIsFoundBehindARouteStartingInsideTheBox) {

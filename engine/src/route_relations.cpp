@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <span>
 
 namespace interplay {
@@ -37,6 +38,14 @@ std::span<const LaneRule> governingRules(const Map& map, const Route& r, std::si
     back += pred.length();
   }
   return {};
+}
+
+constexpr double kLeftTurn_rad = std::numbers::pi / 6.0;
+
+// Heading change along a lane (positive = turning left).
+double laneTurn(const Map& map, LaneIndex lane) {
+  const Polyline& c = map.lane(lane).centerline;
+  return wrapAngle(c.headingAt(c.length()) - c.headingAt(0.0));
 }
 
 bool hasRole(std::span<const LaneRule> rules, RuleRole role) {
@@ -94,6 +103,18 @@ void decidePriority(const Map& map, const Route& a, const Route& b, ConflictArea
     c.priority = ConflictPriority::None;
     c.source = PrioritySource::AllWayStop;
     return;
+  }
+  if (a_priority && b_priority && !a_yields && !b_yields) {
+    // Two priority lanes: a left turn gives way to oncoming traffic that does not turn left.
+    const bool a_left = laneTurn(map, c.a_lane) > kLeftTurn_rad, b_left = laneTurn(map, c.b_lane) > kLeftTurn_rad;
+    const double ha = a.path.headingAt(c.a_entry_s_m - 10.0), hb = b.path.headingAt(c.b_entry_s_m - 10.0);
+    const bool oncoming = std::abs(wrapAngle(ha - hb)) > 0.75 * std::numbers::pi;
+    if (oncoming && a_left != b_left) {
+      c.priority = a_left ? ConflictPriority::B : ConflictPriority::A;
+      c.source = PrioritySource::TurnRule;
+      c.rule_id = 0;
+      return;
+    }
   }
   c.source = PrioritySource::Default;
   c.rule_id = 0;
@@ -243,6 +264,7 @@ const char* toString(PrioritySource source) {
     case PrioritySource::MapRule: return "map_rule";
     case PrioritySource::AllWayStop: return "all_way_stop";
     case PrioritySource::TrafficLight: return "traffic_light";
+    case PrioritySource::TurnRule: return "left_turn_yields";
     case PrioritySource::Default: return "default";
   }
   return "?";

@@ -24,6 +24,7 @@ enum class PrioritySource {
   MapRule,       ///< a right_of_way element (or a yield role against an unregulated lane)
   AllWayStop,    ///< both lanes stop; first come first served
   TrafficLight,  ///< signalised, state unknown; treated as negotiated
+  TurnRule,      ///< both lanes have priority: a left turn gives way to oncoming traffic
   Default,       ///< no rule in the map: the map's DefaultRightOfWay
 };
 

@@ -1,0 +1,114 @@
+// Benchmarks of the scene filter: its kernels (propagate, weight, resample) and the whole step,
+// on the paper's configuration: 3 vehicles with 3 routes each at the built-in 4-way intersection,
+// N = 1000, for 1 and 2 threads (the benchmark argument).
+
+#include "interplay/json_map.hpp"
+#include "interplay/kernels/propagate.hpp"
+#include "interplay/kernels/resample.hpp"
+#include "interplay/kernels/weight.hpp"
+#include "interplay/scene_filter.hpp"
+
+#include <benchmark/benchmark.h>
+#include <oneapi/tbb/task_arena.h>
+
+#include <cmath>
+#include <numbers>
+
+namespace {
+
+using namespace interplay;
+
+// Three vehicles approaching the box: south (minor road), west and east (main road).
+std::vector<Measurement> paperScene(double t) {
+  return {{1, 1.75, -30.0 + 6.0 * t, std::numbers::pi / 2, 6.0},
+          {2, -35.0 + 7.0 * t, -1.75, 0.0, 7.0},
+          {3, 35.0 - 7.0 * t, 1.75, std::numbers::pi, 7.0}};
+}
+
+struct PaperFilter {
+  std::shared_ptr<const Map> map = std::make_shared<const Map>(loadBuiltinMap("intersection4"));
+  SceneFilter filter;
+  double t = 0.0;
+  explicit PaperFilter(unsigned threads, std::size_t particles = 1000) : filter(map, config(threads, particles)) {
+    for (int k = 0; k < 10; ++k) advance();  // into the 3-route part of the approaches
+  }
+  static FilterConfig config(unsigned threads, std::size_t particles) {
+    FilterConfig c = preset("paper");
+    c.threads = threads;
+    c.particles = particles;
+    return c;
+  }
+  void advance() {
+    filter.update(t, paperScene(t));
+    t += 0.2;
+  }
+};
+
+void setCounters(benchmark::State& state, const PaperFilter& pf) {
+  const double updates = static_cast<double>(pf.filter.particles().agents() * pf.filter.particles().particles());
+  state.counters["agent_particle_updates_per_s"] =
+      benchmark::Counter(updates * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["bytes_per_particle"] = static_cast<double>(pf.filter.particles().bytesPerParticle());
+  std::size_t routes = 0;
+  for (const auto& it : pf.filter.intentions()) routes += it.routes.size();
+  state.counters["routes"] = static_cast<double>(routes);
+}
+
+void BM_Propagate(benchmark::State& state) {
+  PaperFilter pf(static_cast<unsigned>(state.range(0)));
+  kernels::ParticleStore out = pf.filter.particles();
+  kernels::PropagateParams p;
+  p.action = pf.filter.config().action;
+  tbb::task_arena arena(static_cast<int>(state.range(0)));
+  for (auto _ : state) arena.execute([&] { kernels::propagate(pf.filter.particles(), out, pf.filter.tables(), p); });
+  setCounters(state, pf);
+}
+BENCHMARK(BM_Propagate)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+void BM_Weight(benchmark::State& state) {
+  PaperFilter pf(static_cast<unsigned>(state.range(0)));
+  kernels::ParticleStore store = pf.filter.particles();
+  std::vector<kernels::AgentMeasurement> z(store.agents());
+  for (const auto& m : paperScene(pf.t)) z[pf.filter.slot(m.id)] = {m.x, m.y, m.theta, m.v, true};
+  tbb::task_arena arena(static_cast<int>(state.range(0)));
+  for (auto _ : state)
+    arena.execute([&] { kernels::addMeasurementLogLikelihood(store, z, kernels::MeasurementSigma{}); });
+  setCounters(state, pf);
+}
+BENCHMARK(BM_Weight)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+void BM_Resample(benchmark::State& state) {
+  PaperFilter pf(static_cast<unsigned>(state.range(0)));
+  kernels::ParticleStore store = pf.filter.particles(), out = pf.filter.particles();
+  for (std::size_t n = 0; n < store.particles(); ++n) store.log_weight[n] = -0.001 * static_cast<double>(n % 97);
+  std::vector<std::uint32_t> ancestors(store.particles());
+  tbb::task_arena arena(static_cast<int>(state.range(0)));
+  for (auto _ : state)
+    arena.execute([&] {
+      kernels::ParticleStore& s = store;
+      const double total = kernels::normalizeLogWeights(s.log_weight);
+      benchmark::DoNotOptimize(total);
+      benchmark::DoNotOptimize(kernels::effectiveSampleSize(s.log_weight));
+      kernels::systematicResample(s.log_weight, 0.37, ancestors);
+      kernels::gatherParticles(s, ancestors, out);
+    });
+  setCounters(state, pf);
+}
+BENCHMARK(BM_Resample)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// The whole filter update (hypotheses, propagate, weight, intentions, resample, re-injection).
+void BM_PaperStep(benchmark::State& state) {
+  auto pf = std::make_unique<PaperFilter>(static_cast<unsigned>(state.range(0)));
+  for (auto _ : state) {
+    if (pf->t > 5.0) {
+      state.PauseTiming();
+      pf = std::make_unique<PaperFilter>(static_cast<unsigned>(state.range(0)));
+      state.ResumeTiming();
+    }
+    pf->advance();
+  }
+  setCounters(state, *pf);
+}
+BENCHMARK(BM_PaperStep)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+}  // namespace

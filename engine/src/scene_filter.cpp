@@ -1,0 +1,629 @@
+#include "interplay/scene_filter.hpp"
+
+#include "interplay/error.hpp"
+#include "interplay/kernels/propagate.hpp"
+#include "interplay/kernels/random.hpp"
+#include "interplay/kernels/resample.hpp"
+#include "interplay/kernels/weight.hpp"
+#include "interplay/lane_matching.hpp"
+#include "scene_tables_build.hpp"
+
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <unordered_map>
+#include <unordered_set>
+
+namespace interplay {
+
+namespace {
+
+using kernels::ManeuverBits;
+using kernels::ParticleStore;
+using kernels::RandomPurpose;
+using kernels::RandomStream;
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+constexpr std::uint32_t kManeuverStream = 64;  // added to the slot: maneuver draws use their own streams
+constexpr double kReinitMahalanobis2 = 100.0;  // every particle 10 sigma away: the agent is lost
+constexpr std::size_t kMaxStepsPerUpdate = 1000;
+constexpr double kHistory_m = 60.0;  // lanes driven this far behind an agent are dropped from its routes
+
+struct AgentTrack {
+  AgentId id = 0;
+  std::size_t slot = 0;
+  double last_seen_s = 0.0;
+  Measurement z;
+  bool on_map = false;
+  bool initialised = false;
+  std::vector<Route> routes;
+  std::vector<LaneIndex> search_lanes;  // lanes the last route search started from
+  std::vector<ManeuverBits> relevant;  // per route: agent slots it negotiates a passing order with
+  ManeuverBits relevant_any = 0;
+};
+
+std::string idText(AgentId id) { return "agent " + std::to_string(id); }
+
+}  // namespace
+
+struct SceneFilter::Impl {
+  std::shared_ptr<const Map> map;
+  FilterConfig cfg;
+  tbb::task_arena arena;
+  ParticleStore store, scratch;
+  kernels::SceneTables tables;
+  std::vector<AgentTrack> agents;  // in order of first appearance
+  std::vector<std::uint8_t> slot_used;
+  bool initialised = false;
+  double t_last = 0.0;
+  std::uint64_t step = 0;
+  FilterDiagnostics diag;
+  std::vector<std::uint32_t> ancestors;
+  std::vector<AgentIntention> intentions;
+  std::vector<Combination> combinations;
+
+  Impl(std::shared_ptr<const Map> m, FilterConfig c)
+      : map(std::move(m)), cfg(std::move(c)),
+        arena(cfg.threads == 0 ? tbb::task_arena::automatic : static_cast<int>(cfg.threads)) {}
+
+  std::size_t N() const { return cfg.particles; }
+
+  AgentTrack* find(AgentId id) {
+    for (auto& a : agents)
+      if (a.id == id) return &a;
+    return nullptr;
+  }
+
+  // ---- slots -------------------------------------------------------------------------------
+  std::size_t allocateSlot() {
+    for (std::size_t s = 0; s < slot_used.size(); ++s)
+      if (!slot_used[s]) {
+        slot_used[s] = 1;
+        return s;
+      }
+    const std::size_t old = slot_used.size();
+    if (old >= kernels::kMaxAgents)
+      throw InputError("more than " + std::to_string(kernels::kMaxAgents) + " agents at once are not supported");
+    const std::size_t cap = std::min<std::size_t>(kernels::kMaxAgents, std::max<std::size_t>(4, 2 * old));
+    ParticleStore grown(cap, N());
+    if (old > 0)
+      for (std::size_t n = 0; n < N(); ++n) store.copyParticleTo(grown, n, n);
+    store = std::move(grown);
+    scratch.resize(cap, N());
+    slot_used.resize(cap, 0);
+    slot_used[old] = 1;
+    return old;
+  }
+
+  // ---- routes ------------------------------------------------------------------------------
+  LaneMatchOptions matchOptions() const {
+    LaneMatchOptions o;
+    o.max_heading_error_rad = cfg.lane_match_heading_rad;
+    o.lateral_margin_m = cfg.lane_match_margin_m;
+    return o;
+  }
+
+  std::vector<Route> searchFor(const Measurement& z, std::vector<LaneMatch>& matches) const {
+    matches = matchLanes(*map, {z.x, z.y}, z.theta, matchOptions());
+    if (matches.empty()) return {};
+    RouteSearchOptions opt;
+    opt.horizon_m = cfg.route_horizon_m;
+    opt.max_routes = 512;
+    RouteSet rs = searchRoutes(*map, matches, opt);
+    if (rs.routes.size() > 0xfffe) rs.routes.resize(0xfffe);
+    return std::move(rs.routes);
+  }
+
+  // New route hypotheses are searched when the agent reaches a lane the last search did not start
+  // from, or when its routes reach less than half the horizon ahead of it (unless they end the map).
+  bool needsNewRoutes(const AgentTrack& a, const std::vector<LaneMatch>& matches) const {
+    if (matches.empty()) return a.on_map;
+    if (!a.on_map || a.routes.empty()) return true;
+    const LaneMatch& best = matches.front();
+    if (std::find(a.search_lanes.begin(), a.search_lanes.end(), best.lane) == a.search_lanes.end()) return true;
+    for (const Route& r : a.routes) {
+      const auto it = std::find(r.lanes.begin(), r.lanes.end(), best.lane);
+      if (it == r.lanes.end()) continue;
+      const double here = r.lane_start_s_m[static_cast<std::size_t>(it - r.lanes.begin())] + best.s_m;
+      if (r.length() - here < 0.5 * cfg.route_horizon_m && !map->lane(r.lanes.back()).successors.empty()) return true;
+    }
+    return false;
+  }
+
+  // Particle route continuation (s_r): each particle's route goes to a uniformly drawn successor.
+  // A successor keeps the lanes its predecessor already drove (up to kHistory_m behind the agent),
+  // so a route hypothesis keeps its identity, and its probability its meaning, across junctions.
+  void continueRoutes(AgentTrack& a, std::vector<Route> next) {
+    const std::size_t slot = a.slot;
+    std::vector<Route> merged;
+    std::map<std::vector<LaneIndex>, std::uint16_t> index_of;
+    auto entry = [&](std::vector<LaneIndex> lanes, double start_s) {
+      auto it = index_of.find(lanes);
+      if (it != index_of.end()) return it->second;
+      const auto id = static_cast<std::uint16_t>(merged.size());
+      index_of.emplace(lanes, id);
+      merged.push_back(makeRoute(*map, std::move(lanes), start_s));
+      return id;
+    };
+    std::vector<std::vector<std::uint16_t>> cand(a.routes.size());
+    std::vector<std::vector<double>> offset(a.routes.size());
+    std::vector<bool> covered(next.size(), false);
+    for (std::size_t k = 0; k < a.routes.size(); ++k)
+      for (std::size_t m = 0; m < next.size(); ++m) {
+        if (!routeContinues(next[m], a.routes[k])) continue;
+        const Route& old = a.routes[k];
+        const auto pos = static_cast<std::size_t>(std::find(old.lanes.begin(), old.lanes.end(), next[m].lanes.front()) -
+                                                  old.lanes.begin());
+        const double here = old.lane_start_s_m[pos] + next[m].start_s_m;
+        std::size_t trim = 0;
+        while (trim < pos && old.lane_start_s_m[trim + 1] < here - kHistory_m) ++trim;
+        std::vector<LaneIndex> lanes(old.lanes.begin() + static_cast<std::ptrdiff_t>(trim),
+                                     old.lanes.begin() + static_cast<std::ptrdiff_t>(pos));
+        lanes.insert(lanes.end(), next[m].lanes.begin(), next[m].lanes.end());
+        const double shift = old.lane_start_s_m[trim];
+        cand[k].push_back(entry(std::move(lanes), here - shift));
+        offset[k].push_back(shift);
+        covered[m] = true;
+      }
+    for (std::size_t m = 0; m < next.size(); ++m)
+      if (!covered[m]) entry(next[m].lanes, next[m].start_s_m);
+    std::size_t resets = 0;
+    for (std::size_t n = 0; n < N(); ++n) {
+      const std::size_t idx = store.at(slot, n);
+      RandomStream rng(cfg.seed, RandomPurpose::Hypotheses, step, static_cast<std::uint32_t>(slot), static_cast<std::uint32_t>(n));
+      const std::uint16_t k = store.route[idx];
+      if (merged.empty()) {
+        store.route[idx] = ParticleStore::kNoRoute;
+        continue;
+      }
+      if (k != ParticleStore::kNoRoute && k < cand.size() && !cand[k].empty()) {
+        const std::uint32_t pick = rng.below(static_cast<std::uint32_t>(cand[k].size()));
+        store.route[idx] = cand[k][pick];
+        store.route_s[idx] -= offset[k][pick];
+        continue;
+      }
+      if (k != ParticleStore::kNoRoute) ++resets;
+      const auto m = static_cast<std::uint16_t>(rng.below(static_cast<std::uint32_t>(merged.size())));
+      store.route[idx] = m;
+      store.route_s[idx] = merged[m].path.project({store.x[idx], store.y[idx]}).s_m;
+    }
+    diag.route_resets += resets;
+    a.routes = std::move(merged);
+    a.on_map = !a.routes.empty();
+  }
+
+  // ---- tables and maneuvers ------------------------------------------------------------------
+  void rebuildTables() {
+    std::vector<detail::SlotRoutes> slots(slot_used.size());
+    for (const AgentTrack& a : agents) slots[a.slot] = {a.initialised, a.z.length_m, &a.routes};
+    tables = detail::buildSceneTables(*map, slots, cfg.action);
+  }
+
+  // Which agents each agent negotiates a passing order with, per route (measured positions decide
+  // which conflict areas are already passed).
+  void updateRelevance() {
+    for (AgentTrack& a : agents) {
+      a.relevant.assign(a.routes.size(), 0);
+      if (!cfg.maneuvers || !cfg.action.interactions) continue;
+      for (std::size_t k = 0; k < a.routes.size(); ++k) {
+        const double s_i = a.routes[k].path.project({a.z.x, a.z.y}).s_m - 0.5 * a.z.length_m;
+        for (const AgentTrack& b : agents) {
+          if (&a == &b || b.routes.empty()) continue;
+          bool rel = false;
+          for (std::size_t kj = 0; kj < b.routes.size() && !rel; ++kj) {
+            const double s_j = b.routes[kj].path.project({b.z.x, b.z.y}).s_m - 0.5 * b.z.length_m;
+            const kernels::PairSlice& slice = tables.pair(a.slot, k, b.slot, kj);
+            for (std::uint32_t c = 0; c < slice.conflict_count && !rel; ++c) {
+              const kernels::ConflictEntry& e = tables.conflicts[slice.conflict_begin + c];
+              rel = !e.own_priority && s_i < e.own_exit && s_j < e.other_exit;
+            }
+          }
+          if (rel) a.relevant[k] |= ManeuverBits{1} << b.slot;
+        }
+      }
+    }
+  }
+
+  // s_m: bits that became relevant are drawn uniformly, unless the other agent already holds the
+  // opposite order about this one (a pair's orders never contradict each other).
+  void sampleNewManeuverBits(const std::vector<ManeuverBits>& before_any) {
+    std::vector<ManeuverBits> fresh(slot_used.size(), 0), known(slot_used.size(), 0);
+    std::vector<std::uint8_t> ready(slot_used.size(), 0);
+    for (AgentTrack& a : agents) {
+      a.relevant_any = 0;
+      for (ManeuverBits r : a.relevant) a.relevant_any |= r;
+      // Agents entering this step draw their orders when they are initialised.
+      if (!a.initialised) continue;
+      ready[a.slot] = 1;
+      fresh[a.slot] = a.relevant_any & ~before_any[a.slot];
+      known[a.slot] = before_any[a.slot];
+    }
+    const std::size_t K = slot_used.size();
+    bool any = false;
+    for (ManeuverBits f : fresh) any = any || f != 0;
+    if (!any) return;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t n = r.begin(); n != r.end(); ++n) {
+        for (std::size_t i = 0; i < K; ++i) {
+          if (fresh[i] == 0) continue;
+          RandomStream rng(cfg.seed, RandomPurpose::Hypotheses, step, static_cast<std::uint32_t>(kManeuverStream + i),
+                           static_cast<std::uint32_t>(n));
+          ManeuverBits& bits = store.maneuver[store.at(i, n)];
+          for (std::size_t j = 0; j < K; ++j) {
+            if (((fresh[i] >> j) & 1u) == 0) continue;
+            const bool coin = rng.uniform() < 0.5;
+            const bool j_knows_i =
+                ready[j] && (((known[j] >> i) & 1u) != 0 || (((fresh[j] >> i) & 1u) != 0 && j < i));
+            bool before = coin;
+            if (j_knows_i) before = ((store.maneuver[store.at(j, n)] >> i) & 1u) == 0;
+            if (before) bits |= ManeuverBits{1} << j;
+            else bits &= ~(ManeuverBits{1} << j);
+          }
+        }
+      }
+    });
+  }
+
+  // ---- initialisation --------------------------------------------------------------------------
+  // Draws agent a's state in particle n around its measurement, with a uniform route and uniform
+  // passing orders (consistent with the other agents' orders about it).
+  void initialiseParticle(const AgentTrack& a, std::size_t n, RandomPurpose purpose) {
+    RandomStream rng(cfg.seed, purpose, step, static_cast<std::uint32_t>(a.slot), static_cast<std::uint32_t>(n));
+    const std::size_t idx = store.at(a.slot, n);
+    const StateSigma& s0 = cfg.initial_noise;
+    store.x[idx] = a.z.x + rng.normal(0.0, s0.x_m);
+    store.y[idx] = a.z.y + rng.normal(0.0, s0.y_m);
+    store.theta[idx] = wrapAngle(a.z.theta + rng.normal(0.0, s0.theta_rad));
+    store.v[idx] = std::max(0.0, a.z.v + rng.normal(0.0, s0.v_mps));
+    store.accel[idx] = 0.0;
+    store.yaw_rate[idx] = 0.0;
+    if (a.routes.empty()) {
+      store.route[idx] = ParticleStore::kNoRoute;
+      store.route_s[idx] = 0.0;
+    } else {
+      const auto k = static_cast<std::uint16_t>(rng.below(static_cast<std::uint32_t>(a.routes.size())));
+      store.route[idx] = k;
+      store.route_s[idx] = a.routes[k].path.project({store.x[idx], store.y[idx]}).s_m;
+    }
+    ManeuverBits bits = 0;
+    for (const AgentTrack& b : agents) {
+      if (((a.relevant_any >> b.slot) & 1u) == 0) continue;
+      bool before = rng.uniform() < 0.5;
+      if (((b.relevant_any >> a.slot) & 1u) != 0 && b.initialised)
+        before = ((store.maneuver[store.at(b.slot, n)] >> a.slot) & 1u) == 0;
+      if (before) bits |= ManeuverBits{1} << b.slot;
+    }
+    store.maneuver[idx] = bits;
+  }
+
+  void initialiseAgent(AgentTrack& a, RandomPurpose purpose) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t n = r.begin(); n != r.end(); ++n) initialiseParticle(a, n, purpose);
+    });
+    a.initialised = true;
+  }
+
+  // ---- the step ------------------------------------------------------------------------------
+  void validate(double t_s, std::span<const Measurement> ms) const {
+    if (!std::isfinite(t_s)) throw InputError("update: time is not finite");
+    std::unordered_set<AgentId> seen;
+    for (const Measurement& m : ms) {
+      const std::string who = idText(m.id) + " at t = " + std::to_string(t_s) + " s";
+      if (!std::isfinite(m.x) || !std::isfinite(m.y) || !std::isfinite(m.theta) || !std::isfinite(m.v))
+        throw InputError(who + ": measurement has a non-finite value");
+      if (m.v < 0.0) throw InputError(who + ": negative speed " + std::to_string(m.v));
+      if (!(m.length_m > 0.0) || !(m.width_m > 0.0) || !std::isfinite(m.length_m) || !std::isfinite(m.width_m))
+        throw InputError(who + ": vehicle size must be positive and finite");
+      if (!seen.insert(m.id).second) throw InputError(who + ": measured twice in one update");
+    }
+    if (initialised) {
+      if (!(t_s > t_last))
+        throw InputError("update: time " + std::to_string(t_s) + " s does not increase (last update at " +
+                         std::to_string(t_last) + " s)");
+      const double steps = (t_s - t_last) / cfg.action.dt_s;
+      const double whole = std::round(steps);
+      if (whole < 1.0 || std::abs(steps - whole) * cfg.action.dt_s > 1e-3)
+        throw InputError("update: time step " + std::to_string(t_s - t_last) + " s is not a whole multiple of dt_s = " +
+                         std::to_string(cfg.action.dt_s) + " s");
+      if (whole > static_cast<double>(kMaxStepsPerUpdate))
+        throw InputError("update: gap of " + std::to_string(t_s - t_last) + " s is more than " +
+                         std::to_string(kMaxStepsPerUpdate) + " steps; start a new filter");
+    }
+  }
+
+  void update(double t_s, std::span<const Measurement> ms) {
+    validate(t_s, ms);
+    const auto t_start = Clock::now();
+    diag.notes.clear();
+    diag.reinjected = 0;
+    const std::size_t steps = initialised ? static_cast<std::size_t>(std::round((t_s - t_last) / cfg.action.dt_s)) : 0;
+    arena.execute([&] { step_(t_s, ms, steps); });
+    t_last = t_s;
+    initialised = true;
+    diag.time_s = t_s;
+    diag.agents = agents.size();
+    diag.particles = N();
+    diag.ms_total = msSince(t_start);
+  }
+
+  void step_(double t_s, std::span<const Measurement> ms, std::size_t steps) {
+    auto t0 = Clock::now();
+    // Agents unmeasured for too long leave the scene.
+    std::vector<AgentTrack> kept;
+    for (AgentTrack& a : agents) {
+      if (t_s - a.last_seen_s > cfg.agent_timeout_s + 1e-9) {
+        slot_used[a.slot] = 0;
+        for (std::size_t n = 0; n < N(); ++n)
+          for (std::size_t k = 0; k < slot_used.size(); ++k) store.maneuver[store.at(k, n)] &= ~(ManeuverBits{1} << a.slot);
+        diag.notes.push_back(idText(a.id) + " removed after " + std::to_string(t_s - a.last_seen_s) + " s without measurement");
+      } else {
+        kept.push_back(std::move(a));
+      }
+    }
+    agents = std::move(kept);
+
+    // Route sets from this step's measurements; new agents get slots (initialised after propagation).
+    std::vector<ManeuverBits> before_any(kernels::kMaxAgents, 0);
+    for (const AgentTrack& a : agents) before_any[a.slot] = a.relevant_any;
+    for (const Measurement& m : ms) {
+      AgentTrack* a = find(m.id);
+      std::vector<LaneMatch> matches;
+      if (a == nullptr) {
+        AgentTrack fresh;
+        fresh.id = m.id;
+        fresh.slot = allocateSlot();
+        fresh.z = m;
+        fresh.last_seen_s = t_s;
+        fresh.routes = searchFor(m, matches);
+        for (const Route& r : fresh.routes) fresh.search_lanes.push_back(r.lanes.front());
+        fresh.on_map = !fresh.routes.empty();
+        agents.push_back(std::move(fresh));
+        continue;
+      }
+      a->z = m;
+      a->last_seen_s = t_s;
+      matches = matchLanes(*map, {m.x, m.y}, m.theta, matchOptions());
+      if (needsNewRoutes(*a, matches)) continue_routes_from(*a);
+    }
+    if (before_any.size() < slot_used.size()) before_any.resize(slot_used.size(), 0);
+    before_any.resize(slot_used.size());
+    rebuildTables();
+    updateRelevance();
+    sampleNewManeuverBits(before_any);
+    diag.ms_hypotheses = msSince(t0);
+
+    // Prediction: one transition per Delta T.
+    t0 = Clock::now();
+    kernels::PropagateParams pp;
+    pp.action = cfg.action;
+    pp.noise = {cfg.process_noise.x_m, cfg.process_noise.y_m, cfg.process_noise.theta_rad, cfg.process_noise.v_mps};
+    pp.maneuvers = cfg.maneuvers;
+    pp.seed = cfg.seed;
+    for (std::size_t k = 0; k < steps; ++k) {
+      ++step;
+      pp.step = step;
+      kernels::propagate(store, scratch, tables, pp);
+      std::swap(store, scratch);
+    }
+    if (steps == 0) ++step;
+    diag.step = step;
+    diag.ms_propagate = msSince(t0);
+
+    // New agents enter now, drawn around their first measurement.
+    t0 = Clock::now();
+    bool entered = false;
+    for (AgentTrack& a : agents)
+      if (!a.initialised) {
+        initialiseAgent(a, RandomPurpose::Initialise);
+        entered = true;
+      }
+    if (entered) {
+      rebuildTables();
+      for (AgentTrack& a : agents) {
+        ManeuverBits any = 0;
+        for (ManeuverBits r : a.relevant) any |= r;
+        a.relevant_any = any;
+      }
+    }
+    diag.ms_hypotheses += msSince(t0);
+
+    // Weighting.
+    t0 = Clock::now();
+    std::vector<kernels::AgentMeasurement> z(slot_used.size());
+    for (const AgentTrack& a : agents)
+      if (a.last_seen_s == t_s) z[a.slot] = {a.z.x, a.z.y, a.z.theta, a.z.v, true};
+    reinitialiseLostAgents(z);
+    const kernels::MeasurementSigma sigma{cfg.measurement_noise.x_m, cfg.measurement_noise.y_m,
+                                          cfg.measurement_noise.theta_rad, cfg.measurement_noise.v_mps};
+    kernels::addMeasurementLogLikelihood(store, z, sigma);
+    double total = kernels::normalizeLogWeights(store.log_weight);
+    if (!std::isfinite(total)) {
+      ++diag.weight_collapses;
+      diag.notes.push_back("total weight was zero at t = " + std::to_string(t_s) +
+                           " s; every measured agent re-initialised from its measurement");
+      for (AgentTrack& a : agents)
+        if (a.last_seen_s == t_s) initialiseAgent(a, RandomPurpose::Reinject);
+      std::fill(store.log_weight.begin(), store.log_weight.end(), 0.0);
+      total = kernels::normalizeLogWeights(store.log_weight);
+    }
+    diag.ess = kernels::effectiveSampleSize(store.log_weight);
+    diag.ms_weight = msSince(t0);
+    computeIntentions();
+
+    // Resampling, then re-injection of particles drawn from the current measurements.
+    t0 = Clock::now();
+    ancestors.resize(N());
+    RandomStream rs(cfg.seed, RandomPurpose::Resample, step, 0, 0);
+    kernels::systematicResample(store.log_weight, 1.0 - rs.uniform(), ancestors);
+    kernels::gatherParticles(store, ancestors, scratch);
+    std::swap(store, scratch);
+    reinject(t_s);
+    diag.ms_resample = msSince(t0);
+  }
+
+  void continue_routes_from(AgentTrack& a) {
+    std::vector<LaneMatch> matches;
+    std::vector<Route> next = searchFor(a.z, matches);
+    const bool was_on = a.on_map;
+    a.search_lanes.clear();
+    for (const Route& r : next) a.search_lanes.push_back(r.lanes.front());
+    continueRoutes(a, std::move(next));
+    if (was_on && !a.on_map) diag.notes.push_back(idText(a.id) + " left the map; tracked without routes");
+    if (!was_on && a.on_map) diag.notes.push_back(idText(a.id) + " is on a lane again; routes drawn anew");
+  }
+
+  // An agent whose every particle is far from its measurement (Mahalanobis^2 > 100) is lost:
+  // its particles are re-drawn from the measurement, and this is counted.
+  void reinitialiseLostAgents(const std::vector<kernels::AgentMeasurement>& z) {
+    const StateSigma& r = cfg.measurement_noise;
+    for (AgentTrack& a : agents) {
+      if (!z[a.slot].present) continue;
+      double best = kernels::kInf;
+      for (std::size_t n = 0; n < N(); ++n) {
+        const std::size_t idx = store.at(a.slot, n);
+        const double dx = (store.x[idx] - a.z.x) / r.x_m, dy = (store.y[idx] - a.z.y) / r.y_m;
+        const double dt = wrapAngle(store.theta[idx] - a.z.theta) / r.theta_rad, dv = (store.v[idx] - a.z.v) / r.v_mps;
+        const double d2 = dx * dx + dy * dy + dt * dt + dv * dv;
+        best = std::min(best, std::isfinite(d2) ? d2 : kernels::kInf);
+      }
+      if (best > kReinitMahalanobis2) {
+        initialiseAgent(a, RandomPurpose::Reinject);
+        ++diag.agent_reinitialisations;
+        diag.notes.push_back(idText(a.id) + " re-initialised from its measurement: no particle was within 10 sigma");
+      }
+    }
+  }
+
+  void reinject(double t_s) {
+    if (cfg.reinjection_probability <= 0.0) return;
+    std::size_t count = 0;
+    for (std::size_t n = 0; n < N(); ++n) {
+      RandomStream rng(cfg.seed, RandomPurpose::Reinject, step, 0xffffffffu, static_cast<std::uint32_t>(n));
+      if (rng.uniform() >= cfg.reinjection_probability) continue;
+      ++count;
+      for (const AgentTrack& a : agents)
+        if (a.last_seen_s == t_s) initialiseParticle(a, n, RandomPurpose::Reinject);
+    }
+    diag.reinjected = count;
+  }
+
+  // ---- intentions ----------------------------------------------------------------------------
+  std::vector<PassingOrder> orders(ManeuverBits mask, ManeuverBits bits) const {
+    std::vector<PassingOrder> out;
+    for (const AgentTrack& b : agents)
+      if ((mask >> b.slot) & 1u) out.push_back({b.id, ((bits >> b.slot) & 1u) != 0});
+    return out;
+  }
+
+  void computeIntentions() {
+    intentions.clear();
+    combinations.clear();
+    std::vector<double> w(N());
+    for (std::size_t n = 0; n < N(); ++n) w[n] = std::exp(store.log_weight[n]);
+    for (const AgentTrack& a : agents) {
+      AgentIntention it;
+      it.id = a.id;
+      it.on_map = a.on_map;
+      std::vector<double> pr(a.routes.size(), 0.0);
+      std::map<std::pair<ManeuverBits, ManeuverBits>, double> man;
+      double sx = 0, sy = 0, sc = 0, ss = 0, sv = 0;
+      for (std::size_t n = 0; n < N(); ++n) {
+        const std::size_t idx = store.at(a.slot, n);
+        const std::uint16_t k = store.route[idx];
+        ManeuverBits mask = 0;
+        if (k != ParticleStore::kNoRoute && k < pr.size()) {
+          pr[k] += w[n];
+          mask = a.relevant[k];
+        }
+        man[{mask, store.maneuver[idx] & mask}] += w[n];
+        sx += w[n] * store.x[idx];
+        sy += w[n] * store.y[idx];
+        sc += w[n] * std::cos(store.theta[idx]);
+        ss += w[n] * std::sin(store.theta[idx]);
+        sv += w[n] * store.v[idx];
+      }
+      for (std::size_t k = 0; k < a.routes.size(); ++k) {
+        RouteBelief rb;
+        for (LaneIndex l : a.routes[k].lanes) rb.lanes.push_back(map->lane(l).id);
+        rb.probability = pr[k];
+        it.routes.push_back(std::move(rb));
+      }
+      for (const auto& [key, p] : man) it.maneuvers.push_back({orders(key.first, key.second), p});
+      std::sort(it.maneuvers.begin(), it.maneuvers.end(),
+                [](const ManeuverBelief& x, const ManeuverBelief& y) { return x.probability > y.probability; });
+      it.mean_x = sx;
+      it.mean_y = sy;
+      it.mean_theta = std::atan2(ss, sc);
+      it.mean_v = sv;
+      intentions.push_back(std::move(it));
+    }
+    std::map<std::vector<std::uint64_t>, double> joint;
+    std::vector<std::uint64_t> key(3 * agents.size());
+    for (std::size_t n = 0; n < N(); ++n) {
+      for (std::size_t q = 0; q < agents.size(); ++q) {
+        const AgentTrack& a = agents[q];
+        const std::size_t idx = store.at(a.slot, n);
+        const std::uint16_t k = store.route[idx];
+        const ManeuverBits mask = (k != ParticleStore::kNoRoute && k < a.relevant.size()) ? a.relevant[k] : 0;
+        key[3 * q] = k;
+        key[3 * q + 1] = mask;
+        key[3 * q + 2] = store.maneuver[idx] & mask;
+      }
+      joint[key] += w[n];
+    }
+    for (const auto& [k, p] : joint) {
+      Combination c;
+      c.probability = p;
+      for (std::size_t q = 0; q < agents.size(); ++q) {
+        Combination::Part part;
+        part.agent = agents[q].id;
+        part.route = k[3 * q] == ParticleStore::kNoRoute ? -1 : static_cast<int>(k[3 * q]);
+        part.orders = orders(k[3 * q + 1], k[3 * q + 2]);
+        c.parts.push_back(std::move(part));
+      }
+      combinations.push_back(std::move(c));
+    }
+    std::stable_sort(combinations.begin(), combinations.end(),
+                     [](const Combination& x, const Combination& y) { return x.probability > y.probability; });
+  }
+};
+
+SceneFilter::SceneFilter(std::shared_ptr<const Map> map, FilterConfig config) {
+  if (!map) throw InputError("SceneFilter: no map");
+  interplay::validate(config);
+  impl_ = std::make_unique<Impl>(std::move(map), std::move(config));
+}
+SceneFilter::~SceneFilter() = default;
+SceneFilter::SceneFilter(SceneFilter&&) noexcept = default;
+SceneFilter& SceneFilter::operator=(SceneFilter&&) noexcept = default;
+
+void SceneFilter::update(double t_s, std::span<const Measurement> measurements) { impl_->update(t_s, measurements); }
+std::vector<AgentIntention> SceneFilter::intentions() const { return impl_->intentions; }
+std::vector<Combination> SceneFilter::combinations() const { return impl_->combinations; }
+const FilterDiagnostics& SceneFilter::diagnostics() const { return impl_->diag; }
+const FilterConfig& SceneFilter::config() const { return impl_->cfg; }
+const Map& SceneFilter::map() const { return *impl_->map; }
+const kernels::ParticleStore& SceneFilter::particles() const { return impl_->store; }
+const kernels::SceneTables& SceneFilter::tables() const { return impl_->tables; }
+
+const std::vector<Route>& SceneFilter::routes(AgentId id) const {
+  for (const auto& a : impl_->agents)
+    if (a.id == id) return a.routes;
+  throw InputError("SceneFilter: " + idText(id) + " is not tracked");
+}
+
+std::size_t SceneFilter::slot(AgentId id) const {
+  for (const auto& a : impl_->agents)
+    if (a.id == id) return a.slot;
+  throw InputError("SceneFilter: " + idText(id) + " is not tracked");
+}
+
+}  // namespace interplay

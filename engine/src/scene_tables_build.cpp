@@ -1,0 +1,111 @@
+#include "scene_tables_build.hpp"
+
+#include "interplay/route_relations.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace interplay::detail {
+
+namespace {
+
+constexpr double kCurvatureWindow_m = 3.0;  // heading change over this window gives the curvature
+constexpr double kCurvatureStep_m = 1.0;
+constexpr double kYieldReach_m = 15.0;      // a stop/yield line this far before an area is where one waits
+
+}  // namespace
+
+kernels::RouteProfile makeRouteProfile(const Map& map, const Route& route, const kernels::ActionParams& params) {
+  kernels::RouteProfile p;
+  const auto& pts = route.path.points();
+  const auto& s = route.path.arcLengths();
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    p.px.push_back(pts[i].x());
+    p.py.push_back(pts[i].y());
+    p.ps.push_back(s[i]);
+  }
+  p.length = route.length();
+  double v_max = 0.0;
+  for (std::size_t k = 0; k < route.lanes.size(); ++k) {
+    const double v = map.lane(route.lanes[k]).speed_limit_mps;
+    v_max = std::max(v_max, v);
+    if (!p.limit_v.empty() && p.limit_v.back() == v) continue;
+    p.limit_s.push_back(k == 0 ? -kernels::kInf : route.lane_start_s_m[k]);
+    p.limit_v.push_back(v);
+  }
+  // Curvature from the heading change over a window, which is robust to small kinks at lane joints.
+  const double half = 0.5 * kCurvatureWindow_m;
+  for (double x = 0.0; x <= route.length(); x += kCurvatureStep_m) {
+    const double h0 = route.path.headingAt(std::max(0.0, x - half));
+    const double h1 = route.path.headingAt(std::min(route.length(), x + half));
+    const double span = std::min(route.length(), x + half) - std::max(0.0, x - half);
+    if (span <= 0.0) continue;
+    const double kappa = std::abs(wrapAngle(h1 - h0)) / span;
+    const double v_rho = kernels::curvatureSpeed(kappa, params);
+    if (v_rho < v_max) {
+      p.curve_s.push_back(x);
+      p.curve_v.push_back(v_rho);
+    }
+  }
+  for (const RouteStop& st : route.stops)
+    if (st.must_stop) p.stop_s.push_back(st.s_m);
+  return p;
+}
+
+kernels::SceneTables buildSceneTables(const Map& map, const std::vector<SlotRoutes>& slots,
+                                      const kernels::ActionParams& params) {
+  kernels::SceneTables t;
+  const std::size_t K = slots.size();
+  t.agents = K;
+  t.active.assign(K, 0);
+  t.length_m.assign(K, 4.5);
+  t.route_begin.assign(K, 0);
+  t.route_count.assign(K, 0);
+  for (std::size_t i = 0; i < K; ++i) {
+    t.active[i] = slots[i].active ? 1 : 0;
+    t.length_m[i] = slots[i].length_m;
+    t.route_begin[i] = static_cast<std::uint32_t>(t.routes.size());
+    if (slots[i].routes == nullptr) continue;
+    t.route_count[i] = static_cast<std::uint16_t>(slots[i].routes->size());
+    for (const Route& r : *slots[i].routes) t.routes.push_back(makeRouteProfile(map, r, params));
+  }
+  t.pair_begin.assign(K * K, 0);
+  for (std::size_t i = 0; i < K; ++i) {
+    for (std::size_t j = 0; j < K; ++j) {
+      t.pair_begin[i * K + j] = static_cast<std::uint32_t>(t.pairs.size());
+      if (i == j || t.route_count[i] == 0 || t.route_count[j] == 0) continue;
+      const auto& ri = *slots[i].routes;
+      const auto& rj = *slots[j].routes;
+      for (const Route& a : ri) {
+        for (const Route& b : rj) {
+          const RouteRelation rel = relateRoutes(map, a, b);
+          kernels::PairSlice slice;
+          slice.conflict_begin = static_cast<std::uint32_t>(t.conflicts.size());
+          for (const ConflictArea& c : rel.conflicts) {
+            kernels::ConflictEntry e;
+            e.own_entry = c.a_entry_s_m;
+            e.own_exit = c.a_exit_s_m;
+            e.other_entry = c.b_entry_s_m;
+            e.other_exit = c.b_exit_s_m;
+            e.own_priority = c.priority == ConflictPriority::A;
+            e.other_priority = c.priority == ConflictPriority::B;
+            e.own_stop = c.a_entry_s_m;
+            for (const RouteStop& st : a.stops)
+              if (st.s_m <= c.a_entry_s_m + 0.5 && st.s_m >= c.a_entry_s_m - kYieldReach_m) e.own_stop = std::min(st.s_m, c.a_entry_s_m);
+            t.conflicts.push_back(e);
+          }
+          slice.conflict_count = static_cast<std::uint32_t>(t.conflicts.size()) - slice.conflict_begin;
+          slice.follow_begin = static_cast<std::uint32_t>(t.follows.size());
+          for (const RoutePart& part : rel.parts)
+            if (part.kind == RelationKind::Identical)
+              t.follows.push_back({part.a_begin_s_m, part.a_end_s_m, part.b_begin_s_m});
+          slice.follow_count = static_cast<std::uint32_t>(t.follows.size()) - slice.follow_begin;
+          t.pairs.push_back(slice);
+        }
+      }
+    }
+  }
+  return t;
+}
+
+}  // namespace interplay::detail

@@ -1,0 +1,27 @@
+#pragma once
+// Building the kernels' flat scene tables from route sets (internal to the engine).
+
+#include "interplay/kernels/action_model.hpp"
+#include "interplay/kernels/scene_tables.hpp"
+#include "interplay/map.hpp"
+#include "interplay/routes.hpp"
+
+#include <vector>
+
+namespace interplay::detail {
+
+/// What the builder needs to know about one agent slot.
+struct SlotRoutes {
+  bool active = false;
+  double length_m = 4.5;
+  const std::vector<Route>* routes = nullptr;  ///< null or empty: no route hypotheses
+};
+
+/// The flattened profile of one route.
+kernels::RouteProfile makeRouteProfile(const Map& map, const Route& route, const kernels::ActionParams& params);
+
+/// All tables for the given slots (slots.size() == agent capacity).
+kernels::SceneTables buildSceneTables(const Map& map, const std::vector<SlotRoutes>& slots,
+                                      const kernels::ActionParams& params);
+
+}  // namespace interplay::detail

@@ -1,0 +1,75 @@
+#pragma once
+// What the propagate kernel reads about the scene, flattened: every agent's route hypotheses as
+// profiles (path, curvature limits, speed limits, stop lines) and, for every ordered pair of agents
+// and pair of their routes, the conflict areas and the shared (follow) parts. Built by the engine
+// once per step when route sets change; the kernel only looks things up.
+
+#include "interplay/kernels/particle_store.hpp"
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace interplay::kernels {
+
+/// One route hypothesis of one agent, in route arc length s (m).
+struct RouteProfile {
+  std::vector<double> px, py, ps;        ///< path vertices and their arc lengths
+  std::vector<double> curve_s, curve_v;  ///< points where the curvature limits speed: v_rho at s
+  std::vector<double> limit_s, limit_v;  ///< speed limit limit_v[k] from limit_s[k] on (limit_s[0] = -inf)
+  std::vector<double> stop_s;            ///< lines with a mandatory stop (stop sign, all-way stop)
+  double length = 0.0;
+};
+
+/// A conflict area seen from the agent ("own") against another agent ("other").
+struct ConflictEntry {
+  double own_entry = 0.0, own_exit = 0.0;      ///< own route arc lengths of the area
+  double other_entry = 0.0, other_exit = 0.0;  ///< the other's route arc lengths of the area
+  double own_stop = 0.0;      ///< where the agent waits when passing after (yield line or entry)
+  bool own_priority = false;  ///< the agent has right of way here: no bound
+  bool other_priority = false;///< the other has right of way here
+};
+
+/// A shared part of the two routes: the other's s in [other_begin, other_begin + own_end - own_begin]
+/// is own_begin + (s - other_begin) on the agent's own route.
+struct FollowEntry {
+  double own_begin = 0.0, own_end = 0.0, other_begin = 0.0;
+};
+
+/// Index range of the conflicts and follows of one (agent, route, other, other route).
+struct PairSlice {
+  std::uint32_t conflict_begin = 0, conflict_count = 0;
+  std::uint32_t follow_begin = 0, follow_count = 0;
+};
+
+/// The flattened scene.
+struct SceneTables {
+  std::size_t agents = 0;                     ///< agent slots (== ParticleStore::agents())
+  std::vector<std::uint8_t> active;           ///< slot holds a tracked agent
+  std::vector<double> length_m;               ///< vehicle length per slot
+  std::vector<std::uint32_t> route_begin;     ///< first RouteProfile of each slot
+  std::vector<std::uint16_t> route_count;     ///< number of route hypotheses of each slot
+  std::vector<RouteProfile> routes;
+  /// pair_begin[i * agents + j] + ki * route_count[j] + kj indexes `pairs` (i != j, both with routes).
+  std::vector<std::uint32_t> pair_begin;
+  std::vector<PairSlice> pairs;
+  std::vector<ConflictEntry> conflicts;
+  std::vector<FollowEntry> follows;
+
+  const RouteProfile& route(std::size_t agent, std::size_t k) const { return routes[route_begin[agent] + k]; }
+  const PairSlice& pair(std::size_t i, std::size_t ki, std::size_t j, std::size_t kj) const {
+    return pairs[pair_begin[i * agents + j] + ki * route_count[j] + kj];
+  }
+};
+
+/// Point at arc length s on a route profile (clamped; linear extrapolation is not done).
+struct ProfilePoint {
+  double x = 0.0, y = 0.0, heading = 0.0;
+};
+ProfilePoint profilePointAt(const RouteProfile& r, double s);
+
+/// Arc length of the point on the profile's path closest to (x, y), searching only the segments
+/// that overlap [s_lo, s_hi] (a local projection around a known previous arc length).
+double profileProject(const RouteProfile& r, double x, double y, double s_lo, double s_hi);
+
+}  // namespace interplay::kernels

@@ -1,0 +1,212 @@
+#include "interplay/kernels/propagate.hpp"
+
+#include "interplay/kernels/random.hpp"
+
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace interplay::kernels {
+
+namespace {
+
+double wrap(double a) {
+  a = std::remainder(a, 2.0 * std::numbers::pi);
+  return a <= -std::numbers::pi ? a + 2.0 * std::numbers::pi : a;
+}
+
+std::size_t segmentAt(const std::vector<double>& ps, double s) {
+  const auto it = std::upper_bound(ps.begin(), ps.end(), s);
+  const auto i = static_cast<std::size_t>(it - ps.begin());
+  return std::min(i == 0 ? 0 : i - 1, ps.size() - 2);
+}
+
+double speedLimitAt(const RouteProfile& r, double s) {
+  const auto it = std::upper_bound(r.limit_s.begin(), r.limit_s.end(), s);
+  const auto i = static_cast<std::size_t>(it - r.limit_s.begin());
+  return r.limit_v[i == 0 ? 0 : i - 1];
+}
+
+constexpr std::size_t kGrain = 64;
+
+}  // namespace
+
+ProfilePoint profilePointAt(const RouteProfile& r, double s) {
+  const double sc = std::clamp(s, 0.0, r.ps.back());
+  const std::size_t i = segmentAt(r.ps, sc);
+  const double len = r.ps[i + 1] - r.ps[i];
+  const double t = len > 0.0 ? (sc - r.ps[i]) / len : 0.0;
+  const double dx = r.px[i + 1] - r.px[i], dy = r.py[i + 1] - r.py[i];
+  return {r.px[i] + t * dx, r.py[i] + t * dy, std::atan2(dy, dx)};
+}
+
+double profileProject(const RouteProfile& r, double x, double y, double s_lo, double s_hi) {
+  const std::size_t i0 = segmentAt(r.ps, s_lo), i1 = segmentAt(r.ps, s_hi);
+  double best_d2 = kInf, best_s = r.ps[i0];
+  for (std::size_t i = i0; i <= i1; ++i) {
+    const double ax = r.px[i], ay = r.py[i];
+    const double dx = r.px[i + 1] - ax, dy = r.py[i + 1] - ay;
+    const double len2 = dx * dx + dy * dy;
+    const double t = len2 > 0.0 ? std::clamp(((x - ax) * dx + (y - ay) * dy) / len2, 0.0, 1.0) : 0.0;
+    const double qx = ax + t * dx - x, qy = ay + t * dy - y;
+    const double d2 = qx * qx + qy * qy;
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best_s = r.ps[i] + t * (r.ps[i + 1] - r.ps[i]);
+    }
+  }
+  return best_s;
+}
+
+ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, const PropagateParams& p,
+                          std::size_t i, std::size_t n) {
+  const ActionParams& ap = p.action;
+  ActionBounds b;
+  b.vehicle_max = ap.accel_max_mps2;
+  const std::size_t idx = in.at(i, n);
+  const std::uint16_t k = in.route[idx];
+  if (k == ParticleStore::kNoRoute) {
+    b.range = {ap.accel_min_mps2, ap.accel_max_mps2};
+    return b;
+  }
+  const RouteProfile& r = tables.route(i, k);
+  const double v = in.v[idx], s = in.route_s[idx];
+  const double half = 0.5 * tables.length_m[i];
+  const double front = s + half;
+
+  const double v_lim = speedLimitAt(r, s);
+  b.speed_limit = idmAcceleration(v, v_lim, kInf, 0.0, ap);
+  for (std::size_t m = 0; m < r.limit_s.size(); ++m)
+    if (r.limit_s[m] > front && r.limit_v[m] < v_lim)
+      b.speed_limit = std::min(b.speed_limit, reachSpeedAtDistance(v, r.limit_v[m], r.limit_s[m] - front, ap));
+
+  for (std::size_t m = static_cast<std::size_t>(std::lower_bound(r.curve_s.begin(), r.curve_s.end(), s) - r.curve_s.begin());
+       m < r.curve_s.size(); ++m)
+    b.curvature = std::min(b.curvature, reachSpeedAtDistance(v, r.curve_v[m], r.curve_s[m] - s, ap));
+
+  // A stop line binds until the vehicle has come slowly to within stopped_distance of it (memoryless:
+  // IDM towards a standing obstacle settles about d_d before it, inside that distance).
+  for (double stop : r.stop_s) {
+    const double d = stop - front;
+    if (d > ap.stopped_distance_m) b.stop = std::min(b.stop, idmAcceleration(v, v_lim, d, 0.0, ap));
+  }
+
+  if (ap.interactions) {
+    double lead_gap = kInf, lead_v = 0.0;
+    const ManeuverBits bits = in.maneuver[idx];
+    for (std::size_t j = 0; j < tables.agents; ++j) {
+      if (j == i || !tables.active[j]) continue;
+      const std::size_t jdx = in.at(j, n);
+      const std::uint16_t kj = in.route[jdx];
+      if (kj == ParticleStore::kNoRoute) continue;
+      const PairSlice& slice = tables.pair(i, k, j, kj);
+      const double sj = in.route_s[jdx], vj = in.v[jdx], half_j = 0.5 * tables.length_m[j];
+      for (std::uint32_t f = 0; f < slice.follow_count; ++f) {
+        const FollowEntry& fe = tables.follows[slice.follow_begin + f];
+        if (sj < fe.other_begin || sj > fe.other_begin + (fe.own_end - fe.own_begin)) continue;
+        const double own = fe.own_begin + (sj - fe.other_begin);
+        if (own <= s) continue;
+        const double gap = own - s - half - half_j;
+        if (gap < lead_gap) {
+          lead_gap = gap;
+          lead_v = vj;
+        }
+      }
+      for (std::uint32_t c = 0; c < slice.conflict_count; ++c) {
+        const ConflictEntry& ce = tables.conflicts[slice.conflict_begin + c];
+        if (ce.own_priority) continue;
+        const double d_exit = ce.own_exit - (s - half);
+        const double d_exit_j = ce.other_exit - (sj - half_j);
+        if (d_exit <= 0.0 || d_exit_j <= 0.0) continue;
+        const double d_entry = ce.own_entry - front;
+        const double d_entry_j = ce.other_entry - (sj + half_j);
+        bool before = false;
+        if (p.maneuvers) {
+          before = ((bits >> j) & 1u) != 0;
+        } else if (!ce.other_priority) {
+          const double t_i = std::max(d_entry, 0.0) / std::max(v, 0.1);
+          const double t_j = std::max(d_entry_j, 0.0) / std::max(vj, 0.1);
+          before = t_i < t_j;
+        }
+        if (before) {
+          b.conflict_min = std::max(b.conflict_min, passBeforeBound(v, d_exit, vj, d_entry_j, ap));
+        } else {
+          const double d_stop = std::min(ce.own_stop - front, d_entry);
+          b.conflict_max = std::min(b.conflict_max, passAfterBound(v, d_entry, d_stop, vj, d_exit_j, ap));
+        }
+      }
+    }
+    if (lead_gap < kInf) b.preceding = idmAcceleration(v, v_lim, lead_gap, lead_v, ap);
+  }
+
+  b.range.max = std::min({b.vehicle_max, b.speed_limit, b.preceding, b.curvature, b.stop, b.conflict_max});
+  b.range.min = std::max(ap.accel_min_mps2, b.conflict_min);
+
+  // Lane keeping: pure pursuit towards a point ahead on the route centreline.
+  const double lookahead = std::max(ap.lookahead_min_m, v * ap.lookahead_time_s);
+  const ProfilePoint target = profilePointAt(r, s + lookahead);
+  const double dx = target.x - in.x[idx], dy = target.y - in.y[idx];
+  const double dist = std::hypot(dx, dy);
+  if (dist > 1e-6) {
+    const double alpha = wrap(std::atan2(dy, dx) - in.theta[idx]);
+    const double curvature = 2.0 * std::sin(alpha) / dist;
+    b.lane_keeping_yaw_rate = std::clamp(v * curvature, -ap.yaw_rate_max_rps, ap.yaw_rate_max_rps);
+  }
+  return b;
+}
+
+void propagate(const ParticleStore& in, ParticleStore& out, const SceneTables& tables, const PropagateParams& p) {
+  const std::size_t N = in.particles(), K = in.agents();
+  const ActionParams& ap = p.action;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N, kGrain), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t n = range.begin(); n != range.end(); ++n) {
+      for (std::size_t i = 0; i < K; ++i) {
+        const std::size_t idx = in.at(i, n);
+        out.route[idx] = in.route[idx];
+        out.maneuver[idx] = in.maneuver[idx];
+        if (!tables.active[i]) {
+          in.copyEntryTo(out, idx, idx);
+          continue;
+        }
+        RandomStream rng(p.seed, RandomPurpose::Propagate, p.step, static_cast<std::uint32_t>(i),
+                         static_cast<std::uint32_t>(n));
+        const std::uint16_t k = in.route[idx];
+        double a = 0.0, yaw = 0.0;
+        if (k == ParticleStore::kNoRoute) {
+          a = rng.normal(0.0, ap.sigma_accel_mps2);
+          yaw = rng.normal(in.yaw_rate[idx], ap.sigma_yaw_rate_rps);
+        } else {
+          const ActionBounds b = actionBounds(in, tables, p, i, n);
+          a = rng.normal(meanAcceleration(b.range, ap), ap.sigma_accel_mps2);
+          yaw = rng.normal(b.lane_keeping_yaw_rate, ap.sigma_yaw_rate_rps);
+        }
+        a = std::clamp(a, ap.accel_min_mps2, ap.accel_max_mps2);
+        const Kinematics moved = integrate({in.x[idx], in.y[idx], in.theta[idx], in.v[idx]}, a, yaw, ap.dt_s);
+        const double nx = moved.x + rng.normal(0.0, p.noise.x);
+        const double ny = moved.y + rng.normal(0.0, p.noise.y);
+        const double nth = wrap(moved.theta + rng.normal(0.0, p.noise.theta));
+        const double nv = std::max(0.0, moved.v + rng.normal(0.0, p.noise.v));
+        out.x[idx] = nx;
+        out.y[idx] = ny;
+        out.theta[idx] = nth;
+        out.v[idx] = nv;
+        out.accel[idx] = a;
+        out.yaw_rate[idx] = yaw;
+        if (k != ParticleStore::kNoRoute) {
+          const RouteProfile& r = tables.route(i, k);
+          const double s = in.route_s[idx];
+          const double moved_m = std::hypot(nx - in.x[idx], ny - in.y[idx]);
+          out.route_s[idx] = profileProject(r, nx, ny, s - moved_m - 2.0, s + moved_m + 2.0);
+        } else {
+          out.route_s[idx] = 0.0;
+        }
+      }
+      out.log_weight[n] = in.log_weight[n];
+    }
+  });
+}
+
+}  // namespace interplay::kernels

@@ -1,0 +1,288 @@
+// The scene filter end to end on the built-in 4-way intersection (drawing in test_routes.cpp):
+// intention estimates on scripted drives, recovery from bad situations, bad input, determinism.
+
+#include "interplay/error.hpp"
+#include "interplay/json_map.hpp"
+#include "interplay/scene_filter.hpp"
+#include "scene_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <numbers>
+
+using namespace interplay;
+using test::ScriptedAgent;
+
+namespace {
+
+std::shared_ptr<const Map> intersection() { return std::make_shared<const Map>(loadBuiltinMap("intersection4")); }
+
+Route routeOf(const Map& map, std::vector<LaneId> ids) {
+  std::vector<LaneIndex> lanes;
+  for (LaneId id : ids) lanes.push_back(*map.find(id));
+  return makeRoute(map, lanes);
+}
+
+// Approach at 8 m/s, brake at 1.5 m/s^2 to 3.5 m/s reaching the box (route s = 100) at that speed,
+// turn, and speed up at 1 m/s^2 after s_turn_end.
+std::function<double(double)> turnProfile(double s_turn_end) {
+  return [=](double t) {
+    const double v0 = 8.0, v1 = 3.5, b = 1.5, s_box = 97.0;
+    const double tb = (v0 - v1) / b, s_brake = s_box - (v0 * v0 - v1 * v1) / (2.0 * b);
+    const double t1 = (s_brake - 60.0) / v0;
+    if (t <= t1) return 60.0 + v0 * t;
+    if (t <= t1 + tb) {
+      const double u = t - t1;
+      return s_brake + v0 * u - 0.5 * b * u * u;
+    }
+    const double u = t - t1 - tb, t_turn = (s_turn_end - s_box) / v1;
+    if (u <= t_turn) return s_box + v1 * u;
+    const double w = u - t_turn;
+    return s_turn_end + v1 * w + 0.5 * w * w;
+  };
+}
+
+// Drives the filter over the script from t = 0 in steps of dt; calls `each` after every update.
+void run(SceneFilter& f, const std::vector<ScriptedAgent>& script, double t_end,
+         const std::function<void(double)>& each = {}) {
+  const double dt = f.config().action.dt_s;
+  for (int k = 0; k * dt <= t_end + 1e-9; ++k) {
+    const double t = k * dt;
+    const auto ms = test::measure(script, t);
+    f.update(t, ms);
+    if (each) each(t);
+  }
+}
+
+FilterConfig precise() {
+  FilterConfig c = preset("paper");
+  c.measurement_noise = {0.5, 0.5, 0.1, 0.5};
+  return c;
+}
+
+}  // namespace
+
+TEST(SceneFilter, RightTurnIsRecognisedWhileTurningWithPreciseMeasurements) {
+  const auto map = intersection();
+  ScriptedAgent v0{1, routeOf(*map, {11, 112, 22}), turnProfile(112.0)};
+  SceneFilter f(map, precise());
+  double p_right_in_turn = 0.0, p_straight_start = 0.0;
+  run(f, {v0}, 9.0, [&](double t) {
+    const double s = v0.s_of_t(t);
+    if (s > 97.0 && s < 98.0) p_straight_start = test::routeProbabilityVia(f, 1, 113);
+    if (s < 110.0) p_right_in_turn = test::routeProbabilityVia(f, 1, 112);  // still on the connector
+  });
+  EXPECT_GT(p_straight_start, 0.15) << "before the turn, straight on is still open";
+  EXPECT_GT(p_right_in_turn, 0.9);
+  EXPECT_GT(test::routeProbabilityVia(f, 1, 112), 0.9) << "after the turn";
+}
+
+TEST(SceneFilter, RightTurnWithThePaperPresetEndsCertainAfterTheTurn) {
+  // The paper's measurement noise (15 m, 3.14 rad, 15 m/s) makes the evidence weak: the
+  // probability of the right turn rises only slowly during the turn and is certain once the vehicle
+  // is on the outgoing lane, where no other route continues.
+  const auto map = intersection();
+  ScriptedAgent v0{1, routeOf(*map, {11, 112, 22}), turnProfile(112.0)};
+  SceneFilter f(map, preset("paper"));
+  double p_end_of_turn = 0.0;
+  run(f, {v0}, 10.0, [&](double t) {
+    if (v0.s_of_t(t) < 110.0) p_end_of_turn = test::routeProbabilityVia(f, 1, 112);
+  });
+  EXPECT_GT(p_end_of_turn, 0.45) << "above the prior of 1/3";
+  EXPECT_GT(test::routeProbabilityVia(f, 1, 112), 0.9);
+  EXPECT_EQ(f.diagnostics().weight_collapses, 0u);
+}
+
+TEST(SceneFilter, StoppingAtAnEmptyYieldLineDoesNotCollapseTheFilter) {
+  // V0 stops at the yield line of the south approach for 3 s with nobody around, then goes straight.
+  const auto map = intersection();
+  ScriptedAgent v0{1, routeOf(*map, {11, 113, 32}), test::driveStopGo(60.0, 8.0, 97.0, 8.0, 1.5)};
+  for (const FilterConfig& cfg : {preset("paper"), precise()}) {
+    SceneFilter f(map, cfg);
+    double ess_min = 1e9;
+    run(f, {v0}, 14.0, [&](double) { ess_min = std::min(ess_min, f.diagnostics().ess); });
+    // A floor of 10% of N (lowest seen: about 14% with the precise measurements, while pulling away).
+    EXPECT_GT(ess_min, 0.1 * static_cast<double>(cfg.particles)) << cfg.measurement_noise.x_m;
+    EXPECT_EQ(f.diagnostics().weight_collapses, 0u);
+    EXPECT_EQ(f.diagnostics().agent_reinitialisations, 0u);
+  }
+}
+
+namespace {
+
+// V0 turns left from the south and waits for V1, who crosses from the west on the main road.
+std::vector<ScriptedAgent> leftTurnScene(const Map& map) {
+  ScriptedAgent v0{1, routeOf(map, {11, 114, 42}), test::driveStopGo(60.0, 8.0, 97.0, 7.0, 1.5)};
+  ScriptedAgent v1{2, routeOf(map, {41, 142, 22}), [](double t) { return 40.0 + 10.0 * t; }};
+  return {v0, v1};
+}
+
+}  // namespace
+
+TEST(SceneFilter, YieldingAgentHasPassingOrderHypothesesAndThePriorityAgentHasNone) {
+  const auto map = intersection();
+  SceneFilter f(map, precise());
+  run(f, leftTurnScene(*map), 6.0);  // both route sets reach the junction from about 4.6 s on
+  const auto it = f.intentions();
+  ASSERT_EQ(it.size(), 2u);
+  const AgentIntention& v0 = it[0];
+  const AgentIntention& v1 = it[1];
+  double sum = 0.0;
+  bool has_order_about_v1 = false;
+  for (const ManeuverBelief& m : v0.maneuvers) {
+    sum += m.probability;
+    for (const PassingOrder& o : m.orders) has_order_about_v1 = has_order_about_v1 || o.other == 2;
+  }
+  EXPECT_NEAR(sum, 1.0, 1e-9);
+  EXPECT_TRUE(has_order_about_v1);
+  ASSERT_EQ(v1.maneuvers.size(), 1u) << "the main road has right of way: one maneuver";
+  EXPECT_TRUE(v1.maneuvers[0].orders.empty());
+  // The joint distribution sums to one and its marginals are the agents' marginals.
+  double joint = 0.0;
+  std::vector<double> v0_routes(v0.routes.size(), 0.0);
+  for (const Combination& c : f.combinations()) {
+    joint += c.probability;
+    ASSERT_EQ(c.parts.size(), 2u);
+    if (c.parts[0].route >= 0) v0_routes[static_cast<std::size_t>(c.parts[0].route)] += c.probability;
+  }
+  EXPECT_NEAR(joint, 1.0, 1e-9);
+  for (std::size_t k = 0; k < v0.routes.size(); ++k) EXPECT_NEAR(v0_routes[k], v0.routes[k].probability, 1e-9);
+}
+
+TEST(SceneFilter, BitIdenticalForOneAndTwoThreads) {
+  const auto map = intersection();
+  FilterConfig one = precise(), two = precise();
+  one.threads = 1;
+  two.threads = 2;
+  SceneFilter a(map, one), b(map, two);
+  const auto script = leftTurnScene(*map);
+  run(a, script, 6.0);
+  run(b, script, 6.0);
+  const auto& pa = a.particles();
+  const auto& pb = b.particles();
+  ASSERT_EQ(pa.x.size(), pb.x.size());
+  EXPECT_EQ(0, std::memcmp(pa.x.data(), pb.x.data(), pa.x.size() * sizeof(double)));
+  EXPECT_EQ(0, std::memcmp(pa.v.data(), pb.v.data(), pa.v.size() * sizeof(double)));
+  EXPECT_EQ(pa.route, pb.route);
+  EXPECT_EQ(pa.maneuver, pb.maneuver);
+  const auto ia = a.intentions(), ib = b.intentions();
+  for (std::size_t q = 0; q < ia.size(); ++q)
+    for (std::size_t k = 0; k < ia[q].routes.size(); ++k)
+      EXPECT_EQ(ia[q].routes[k].probability, ib[q].routes[k].probability);
+  EXPECT_EQ(a.diagnostics().ess, b.diagnostics().ess);
+}
+
+TEST(SceneFilter, SeedDecidesTheResult) {
+  const auto map = intersection();
+  FilterConfig c1 = precise(), c2 = precise();
+  c2.seed = 2;
+  SceneFilter a(map, c1), b(map, c1), c(map, c2);
+  const auto script = leftTurnScene(*map);
+  run(a, script, 3.0);
+  run(b, script, 3.0);
+  run(c, script, 3.0);
+  EXPECT_EQ(a.particles().x, b.particles().x);
+  EXPECT_NE(a.particles().x, c.particles().x);
+}
+
+TEST(SceneFilter, MapBasedConfigurationHasNoPassingOrders) {
+  const auto map = intersection();
+  FilterConfig cfg = preset("map-based");
+  cfg.measurement_noise = precise().measurement_noise;
+  SceneFilter f(map, cfg);
+  run(f, leftTurnScene(*map), 6.0);
+  for (const AgentIntention& it : f.intentions()) {
+    ASSERT_EQ(it.maneuvers.size(), 1u);
+    EXPECT_TRUE(it.maneuvers[0].orders.empty());
+  }
+}
+
+TEST(SceneFilter, AgentsLeaveAfterTheTimeout) {
+  const auto map = intersection();
+  SceneFilter f(map, precise());
+  auto script = leftTurnScene(*map);
+  script[1].t_end = 2.0;  // V1 is no longer measured after 2 s
+  bool removed_noted = false;
+  run(f, script, 4.0, [&](double) {
+    for (const std::string& n : f.diagnostics().notes) removed_noted = removed_noted || n.find("agent 2 removed") != std::string::npos;
+  });
+  EXPECT_TRUE(removed_noted);
+  ASSERT_EQ(f.intentions().size(), 1u);
+  EXPECT_EQ(f.intentions()[0].id, 1);
+  EXPECT_THROW(f.routes(2), InputError);
+}
+
+TEST(SceneFilter, OffMapAgentIsTrackedWithoutRoutesAndRegainsThem) {
+  const auto map = intersection();
+  SceneFilter f(map, precise());
+  // Driving east through a field south of the main road, then onto the west approach lane... here:
+  // a vehicle far from every lane, then placed on lane 41.
+  std::vector<Measurement> off{{7, -30.0, -40.0, 0.0, 5.0}};
+  f.update(0.0, off);
+  ASSERT_EQ(f.intentions().size(), 1u);
+  EXPECT_FALSE(f.intentions()[0].on_map);
+  EXPECT_TRUE(f.intentions()[0].routes.empty());
+  EXPECT_TRUE(std::isfinite(f.intentions()[0].mean_x));
+  std::vector<Measurement> on{{7, -50.0, -1.75, 0.0, 5.0}};
+  f.update(0.2, on);
+  EXPECT_TRUE(f.intentions()[0].on_map);
+  EXPECT_FALSE(f.intentions()[0].routes.empty());
+  bool noted = false;
+  for (const auto& n : f.diagnostics().notes) noted = noted || n.find("on a lane again") != std::string::npos;
+  EXPECT_TRUE(noted);
+}
+
+TEST(SceneFilter, LostAgentIsReinitialisedFromItsMeasurementAndCounted) {
+  const auto map = intersection();
+  FilterConfig cfg = precise();
+  cfg.measurement_noise = {0.05, 0.05, 0.01, 0.05};
+  SceneFilter f(map, cfg);
+  f.update(0.0, std::vector<Measurement>{{1, -50.0, -1.75, 0.0, 8.0}});
+  f.update(0.2, std::vector<Measurement>{{1, -30.0, -1.75, 0.0, 8.0}});  // a 20 m jump
+  EXPECT_EQ(f.diagnostics().agent_reinitialisations, 1u);
+  EXPECT_FALSE(f.diagnostics().notes.empty());
+  const auto it = f.intentions();
+  EXPECT_NEAR(it[0].mean_x, -30.0, 2.0);
+  for (const RouteBelief& r : it[0].routes) EXPECT_TRUE(std::isfinite(r.probability));
+}
+
+TEST(SceneFilter, RejectsBadInputAndStaysUnchanged) {
+  const auto map = intersection();
+  SceneFilter f(map, precise());
+  f.update(0.0, std::vector<Measurement>{{1, -50.0, -1.75, 0.0, 8.0}});
+  const std::uint64_t step = f.diagnostics().step;
+  auto expectError = [&](double t, std::vector<Measurement> ms, const std::string& part) {
+    try {
+      f.update(t, ms);
+      ADD_FAILURE() << "expected InputError containing '" << part << "'";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(f.diagnostics().step, step);
+  };
+  expectError(0.2, {{1, std::nan(""), 0.0, 0.0, 1.0}}, "agent 1");
+  expectError(0.2, {{1, 0.0, 0.0, std::numeric_limits<double>::infinity(), 1.0}}, "non-finite");
+  expectError(0.2, {{3, 0.0, 0.0, 0.0, -1.0}}, "negative speed");
+  expectError(0.2, {{1, 0.0, 0.0, 0.0, 1.0}, {1, 1.0, 0.0, 0.0, 1.0}}, "measured twice");
+  expectError(0.0, {{1, -48.0, -1.75, 0.0, 8.0}}, "does not increase");
+  expectError(-1.0, {{1, -48.0, -1.75, 0.0, 8.0}}, "does not increase");
+  expectError(0.3, {{1, -48.0, -1.75, 0.0, 8.0}}, "whole multiple");
+  Measurement tiny{1, -48.0, -1.75, 0.0, 8.0};
+  tiny.length_m = 0.0;
+  expectError(0.2, {tiny}, "size");
+  EXPECT_NO_THROW(f.update(0.4, std::vector<Measurement>{{1, -46.8, -1.75, 0.0, 8.0}}));
+  EXPECT_EQ(f.diagnostics().step, step + 2) << "0.4 s after the first update is two steps";
+}
+
+TEST(SceneFilter, RejectsInvalidConfiguration) {
+  const auto map = intersection();
+  FilterConfig zero = preset("paper");
+  zero.particles = 0;
+  EXPECT_THROW(SceneFilter(map, zero), InputError);
+  FilterConfig neg = preset("paper");
+  neg.measurement_noise.x_m = -1.0;
+  EXPECT_THROW(SceneFilter(map, neg), InputError);
+  EXPECT_THROW(SceneFilter(nullptr, preset("paper")), InputError);
+}
