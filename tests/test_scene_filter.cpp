@@ -214,6 +214,47 @@ TEST(SceneFilter, AgentsLeaveAfterTheTimeout) {
   EXPECT_THROW(f.routes(2), InputError);
 }
 
+TEST(SceneFilter, ExplicitRemovalOfKnownAndUnknownAgents) {
+  const auto map = intersection();
+  SceneFilter f(map, precise());
+  run(f, leftTurnScene(*map), 5.0);
+  ASSERT_EQ(f.intentions().size(), 2u);
+  f.remove(2);
+  ASSERT_EQ(f.intentions().size(), 1u);
+  const auto remaining = f.intentions();
+  for (const ManeuverBelief& m : remaining[0].maneuvers) EXPECT_TRUE(m.orders.empty());
+  try {
+    f.remove(42);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("agent 42"), std::string::npos);
+  }
+  // V1 measured again later is a new agent.
+  EXPECT_NO_THROW(f.update(5.2, test::measure(leftTurnScene(*map), 5.2)));
+  EXPECT_EQ(f.intentions().size(), 2u);
+}
+
+TEST(SceneFilter, ZeroTotalWeightReinitialisesAndIsCounted) {
+  // A measurement noise so small that every likelihood underflows to zero.
+  const auto map = intersection();
+  FilterConfig cfg = precise();
+  cfg.measurement_noise = {1e-200, 1e-200, 1e-200, 1e-200};
+  SceneFilter f(map, cfg);
+  f.update(0.0, std::vector<Measurement>{{1, -50.0, -1.75, 0.0, 8.0}});
+  EXPECT_GE(f.diagnostics().weight_collapses, 1u);
+  bool noted = false;
+  for (const auto& n : f.diagnostics().notes) noted = noted || n.find("total weight was zero") != std::string::npos;
+  EXPECT_TRUE(noted);
+  double sum = 0.0;
+  const auto it = f.intentions();
+  for (const RouteBelief& r : it[0].routes) {
+    EXPECT_TRUE(std::isfinite(r.probability));
+    sum += r.probability;
+  }
+  EXPECT_NEAR(sum, 1.0, 1e-9);
+  EXPECT_NEAR(f.diagnostics().ess, static_cast<double>(cfg.particles), 1e-9);
+}
+
 TEST(SceneFilter, OffMapAgentIsTrackedWithoutRoutesAndRegainsThem) {
   const auto map = intersection();
   SceneFilter f(map, precise());

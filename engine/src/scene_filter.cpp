@@ -103,6 +103,18 @@ struct SceneFilter::Impl {
     return old;
   }
 
+  // Frees the agent's slot and clears every other agent's passing order about it.
+  void removeAgent(AgentId id) {
+    const auto it = std::find_if(agents.begin(), agents.end(), [&](const AgentTrack& a) { return a.id == id; });
+    if (it == agents.end()) throw InputError("SceneFilter: " + idText(id) + " is not tracked; nothing removed");
+    const std::size_t slot = it->slot;
+    slot_used[slot] = 0;
+    for (std::size_t n = 0; n < N(); ++n)
+      for (std::size_t k = 0; k < slot_used.size(); ++k) store.maneuver[store.at(k, n)] &= ~(ManeuverBits{1} << slot);
+    for (AgentTrack& a : agents) a.relevant_any &= ~(ManeuverBits{1} << slot);
+    agents.erase(it);
+  }
+
   // ---- routes ------------------------------------------------------------------------------
   LaneMatchOptions matchOptions() const {
     LaneMatchOptions o;
@@ -357,18 +369,13 @@ struct SceneFilter::Impl {
   void step_(double t_s, std::span<const Measurement> ms, std::size_t steps) {
     auto t0 = Clock::now();
     // Agents unmeasured for too long leave the scene.
-    std::vector<AgentTrack> kept;
-    for (AgentTrack& a : agents) {
+    std::vector<AgentId> gone;
+    for (const AgentTrack& a : agents)
       if (t_s - a.last_seen_s > cfg.agent_timeout_s + 1e-9) {
-        slot_used[a.slot] = 0;
-        for (std::size_t n = 0; n < N(); ++n)
-          for (std::size_t k = 0; k < slot_used.size(); ++k) store.maneuver[store.at(k, n)] &= ~(ManeuverBits{1} << a.slot);
+        gone.push_back(a.id);
         diag.notes.push_back(idText(a.id) + " removed after " + std::to_string(t_s - a.last_seen_s) + " s without measurement");
-      } else {
-        kept.push_back(std::move(a));
       }
-    }
-    agents = std::move(kept);
+    for (AgentId id : gone) removeAgent(id);
 
     // Route sets from this step's measurements; new agents get slots (initialised after propagation).
     std::vector<ManeuverBits> before_any(kernels::kMaxAgents, 0);
@@ -606,6 +613,10 @@ SceneFilter::SceneFilter(SceneFilter&&) noexcept = default;
 SceneFilter& SceneFilter::operator=(SceneFilter&&) noexcept = default;
 
 void SceneFilter::update(double t_s, std::span<const Measurement> measurements) { impl_->update(t_s, measurements); }
+void SceneFilter::remove(AgentId id) {
+  impl_->removeAgent(id);
+  impl_->computeIntentions();
+}
 std::vector<AgentIntention> SceneFilter::intentions() const { return impl_->intentions; }
 std::vector<Combination> SceneFilter::combinations() const { return impl_->combinations; }
 const FilterDiagnostics& SceneFilter::diagnostics() const { return impl_->diag; }

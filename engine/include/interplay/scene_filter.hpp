@@ -96,6 +96,10 @@ class SceneFilter {
   /// or a time that does not increase; the filter is unchanged then.
   void update(double t_s, std::span<const Measurement> measurements);
 
+  /// Removes a tracked agent at once (e.g. the caller's tracker lost it), instead of waiting for
+  /// the timeout. Throws InputError for an id that is not tracked.
+  void remove(AgentId id);
+
   /// Marginal intentions of every tracked agent, in order of first appearance.
   std::vector<AgentIntention> intentions() const;
   /// Joint P(R, M) over the combinations present, most probable first.
