@@ -7,6 +7,7 @@
 #include "interplay/kernels/resample.hpp"
 #include "interplay/kernels/weight.hpp"
 #include "interplay/scene_filter.hpp"
+#include "interplay/scene_predictor.hpp"
 
 #include <benchmark/benchmark.h>
 #include <oneapi/tbb/task_arena.h>
@@ -110,5 +111,22 @@ void BM_PaperStep(benchmark::State& state) {
   setCounters(state, *pf);
 }
 BENCHMARK(BM_PaperStep)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// Rollouts of every combination of the paper scene to T = 10 s.
+void BM_PaperPredict(benchmark::State& state) {
+  const auto map = std::make_shared<const Map>(loadBuiltinMap("intersection4"));
+  ScenePredictor p(map, PaperFilter::config(static_cast<unsigned>(state.range(0)), 1000));
+  for (int k = 0; k < 10; ++k) p.update(0.2 * k, paperScene(0.2 * k));
+  PredictOptions o;
+  o.horizon_s = 10.0;
+  std::size_t combinations = 0;
+  for (auto _ : state) {
+    const ScenePrediction pr = p.predict(o);
+    combinations = pr.combinations.size();
+    benchmark::DoNotOptimize(pr.agents.data());
+  }
+  state.counters["combinations"] = static_cast<double>(combinations);
+}
+BENCHMARK(BM_PaperPredict)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

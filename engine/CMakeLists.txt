@@ -29,6 +29,10 @@ add_library(interplay_engine
   src/config.cpp
   src/scene_tables_build.cpp
   src/scene_filter.cpp
+  src/scene_predictor.cpp
+  src/metrics.cpp
+  src/baselines.cpp
+  src/prediction_io.cpp
   ${_builtin_cpp}
 )
 add_library(interplay::engine ALIAS interplay_engine)

@@ -4,6 +4,7 @@ add_library(interplay_kernels
   src/resample.cpp
   src/weight.cpp
   src/propagate.cpp
+  src/rollout.cpp
 )
 add_library(interplay::kernels ALIAS interplay_kernels)
 target_include_directories(interplay_kernels PUBLIC

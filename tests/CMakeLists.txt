@@ -17,6 +17,10 @@ add_executable(interplay_tests
   test_config.cpp
   test_propagate.cpp
   test_scene_filter.cpp
+  test_scene_predictor.cpp
+  test_prediction_io.cpp
+  test_metrics.cpp
+  test_baselines.cpp
   reference_propagate.cpp
   test_support.cpp
 )

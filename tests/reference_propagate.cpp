@@ -63,12 +63,13 @@ kernels::ActionBounds referenceBounds(const ParticleStore& in, const ReferenceSc
       for (const ConflictArea& c : rel.conflicts) {
         if (c.priority == ConflictPriority::A) continue;
         const double d_exit = c.a_exit_s_m - (s - half), d_exit_j = c.b_exit_s_m - (sj - half_j);
-        if (d_exit <= 0.0 || d_exit_j <= 0.0) continue;
+        if (d_exit <= 0.0) continue;
         const double d_entry = c.a_entry_s_m - (s + half), d_entry_j = c.b_entry_s_m - (sj + half_j);
         bool before;
         if (p.maneuvers) before = ((in.maneuver[idx] >> j) & 1u) != 0;
         else if (c.priority == ConflictPriority::B) before = false;
         else before = std::max(d_entry, 0.0) / std::max(v, 0.1) < std::max(d_entry_j, 0.0) / std::max(vj, 0.1);
+        if (d_exit_j <= 0.0 && (before || d_exit_j <= -vj * ap.conflict_time_gap_s)) continue;
         if (before) {
           b.conflict_min = std::max(b.conflict_min, passBeforeBound(v, d_exit, vj, d_entry_j, ap));
         } else {

@@ -245,9 +245,12 @@ TEST(ActionModel, PassAfterDegenerateCases) {
   EXPECT_DOUBLE_EQ(passAfterBound(10.0, 30.0, 25.0, 0.0, 5.0, kPaper), -2.0);
   // ... and a standing agent stays.
   EXPECT_DOUBLE_EQ(passAfterBound(0.0, 30.0, 25.0, 0.0, 5.0, kPaper), 0.0);
-  // The other has left the area: no bound.
-  EXPECT_EQ(passAfterBound(10.0, 30.0, 25.0, 10.0, 0.0, kPaper), kInf);
-  EXPECT_EQ(passAfterBound(10.0, 30.0, 25.0, 10.0, -3.0, kPaper), kInf);
+  // The other has just left the area: the time gap (1 s) still runs from its exit ...
+  EXPECT_DOUBLE_EQ(passAfterBound(10.0, 30.0, 25.0, 10.0, 0.0, kPaper), 2.0 * (30.0 - 10.0 * 1.0) / 1.0);
+  EXPECT_NEAR(passAfterBound(10.0, 30.0, 25.0, 10.0, -3.0, kPaper), 2.0 * (30.0 - 10.0 * 0.7) / 0.49, 1e-9);
+  // ... and once it is over, or the other stands beyond the exit, there is no bound.
+  EXPECT_EQ(passAfterBound(10.0, 30.0, 25.0, 10.0, -11.0, kPaper), kInf);
+  EXPECT_EQ(passAfterBound(10.0, 30.0, 25.0, 0.0, -3.0, kPaper), kInf);
   // The agent is at or past the entry: committed, no bound.
   EXPECT_EQ(passAfterBound(10.0, 0.0, 0.0, 10.0, 20.0, kPaper), kInf);
   EXPECT_EQ(passAfterBound(10.0, -1.0, -3.0, 10.0, 20.0, kPaper), kInf);

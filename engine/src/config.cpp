@@ -60,6 +60,7 @@ void forEachActionField(Target& a, Visit&& visit) {
   visit("yaw_rate_max_rps", a.yaw_rate_max_rps);
   visit("stopped_speed_mps", a.stopped_speed_mps);
   visit("stopped_distance_m", a.stopped_distance_m);
+  visit("rollout_sigma_factor", a.rollout_sigma_factor);
   visit("interactions", a.interactions);
 }
 
@@ -356,6 +357,7 @@ void validateWith(const FilterConfig& c, const Checker& check) {
   check.positive(a.yaw_rate_max_rps, "/action/yaw_rate_max_rps");
   check.nonNegative(a.stopped_speed_mps, "/action/stopped_speed_mps");
   check.nonNegative(a.stopped_distance_m, "/action/stopped_distance_m");
+  check.nonNegative(a.rollout_sigma_factor, "/action/rollout_sigma_factor");
 
   forEachSigmaGroup(c, [&](std::string_view group, const StateSigma& sigma) {
     const bool measurement = group == "measurement_noise";

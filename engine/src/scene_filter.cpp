@@ -69,6 +69,7 @@ struct SceneFilter::Impl {
   std::vector<std::uint32_t> ancestors;
   std::vector<AgentIntention> intentions;
   std::vector<Combination> combinations;
+  std::vector<CombinationState> combination_states;
 
   Impl(std::shared_ptr<const Map> m, FilterConfig c)
       : map(std::move(m)), cfg(std::move(c)),
@@ -326,16 +327,7 @@ struct SceneFilter::Impl {
   // ---- the step ------------------------------------------------------------------------------
   void validate(double t_s, std::span<const Measurement> ms) const {
     if (!std::isfinite(t_s)) throw InputError("update: time is not finite");
-    std::unordered_set<AgentId> seen;
-    for (const Measurement& m : ms) {
-      const std::string who = idText(m.id) + " at t = " + std::to_string(t_s) + " s";
-      if (!std::isfinite(m.x) || !std::isfinite(m.y) || !std::isfinite(m.theta) || !std::isfinite(m.v))
-        throw InputError(who + ": measurement has a non-finite value");
-      if (m.v < 0.0) throw InputError(who + ": negative speed " + std::to_string(m.v));
-      if (!(m.length_m > 0.0) || !(m.width_m > 0.0) || !std::isfinite(m.length_m) || !std::isfinite(m.width_m))
-        throw InputError(who + ": vehicle size must be positive and finite");
-      if (!seen.insert(m.id).second) throw InputError(who + ": measured twice in one update");
-    }
+    checkMeasurements(ms, t_s, "update: ");
     if (initialised) {
       if (!(t_s > t_last))
         throw InputError("update: time " + std::to_string(t_s) + " s does not increase (last update at " +
@@ -572,7 +564,12 @@ struct SceneFilter::Impl {
       it.mean_v = sv;
       intentions.push_back(std::move(it));
     }
-    std::map<std::vector<std::uint64_t>, double> joint;
+    struct Sums {
+      double w = 0.0;
+      std::vector<double> m;  // per agent: w, wx, wy, wcos, wsin, wv, ws, wx2, wy2, wv2
+    };
+    constexpr std::size_t kS = 10;
+    std::map<std::vector<std::uint64_t>, Sums> joint;
     std::vector<std::uint64_t> key(3 * agents.size());
     for (std::size_t n = 0; n < N(); ++n) {
       for (std::size_t q = 0; q < agents.size(); ++q) {
@@ -584,24 +581,84 @@ struct SceneFilter::Impl {
         key[3 * q + 1] = mask;
         key[3 * q + 2] = store.maneuver[idx] & mask;
       }
-      joint[key] += w[n];
+      Sums& acc = joint[key];
+      if (acc.m.empty()) acc.m.assign(kS * agents.size(), 0.0);
+      acc.w += w[n];
+      for (std::size_t q = 0; q < agents.size(); ++q) {
+        const std::size_t idx = store.at(agents[q].slot, n);
+        double* m = &acc.m[kS * q];
+        const double x = store.x[idx], y = store.y[idx], v = store.v[idx];
+        m[0] += w[n];
+        m[1] += w[n] * x;
+        m[2] += w[n] * y;
+        m[3] += w[n] * std::cos(store.theta[idx]);
+        m[4] += w[n] * std::sin(store.theta[idx]);
+        m[5] += w[n] * v;
+        m[6] += w[n] * store.route_s[idx];
+        m[7] += w[n] * x * x;
+        m[8] += w[n] * y * y;
+        m[9] += w[n] * v * v;
+      }
     }
-    for (const auto& [k, p] : joint) {
+    combination_states.clear();
+    for (const auto& [k, acc] : joint) {
       Combination c;
-      c.probability = p;
+      CombinationState cs;
+      c.probability = cs.probability = acc.w;
       for (std::size_t q = 0; q < agents.size(); ++q) {
         Combination::Part part;
         part.agent = agents[q].id;
         part.route = k[3 * q] == ParticleStore::kNoRoute ? -1 : static_cast<int>(k[3 * q]);
         part.orders = orders(k[3 * q + 1], k[3 * q + 2]);
+        CombinationState::Agent st;
+        st.id = agents[q].id;
+        st.slot = agents[q].slot;
+        st.route = part.route;
+        st.mask = k[3 * q + 1];
+        st.bits = k[3 * q + 2];
+        const double* m = &acc.m[kS * q];
+        const double W = m[0] > 0.0 ? m[0] : 1.0;
+        st.x = m[1] / W;
+        st.y = m[2] / W;
+        st.theta = std::atan2(m[4], m[3]);
+        st.v = m[5] / W;
+        st.route_s = m[6] / W;
+        st.var_pos_m2 = std::max(0.0, 0.5 * (m[7] / W - st.x * st.x + m[8] / W - st.y * st.y));
+        st.var_v_m2ps2 = std::max(0.0, m[9] / W - st.v * st.v);
         c.parts.push_back(std::move(part));
+        cs.agents.push_back(st);
       }
       combinations.push_back(std::move(c));
+      combination_states.push_back(std::move(cs));
     }
-    std::stable_sort(combinations.begin(), combinations.end(),
-                     [](const Combination& x, const Combination& y) { return x.probability > y.probability; });
+    // Most probable first; ties keep the key order, so the result is deterministic.
+    std::vector<std::size_t> order(combinations.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t x, std::size_t y) { return combinations[x].probability > combinations[y].probability; });
+    std::vector<Combination> sorted;
+    std::vector<CombinationState> sorted_states;
+    for (std::size_t i : order) {
+      sorted.push_back(std::move(combinations[i]));
+      sorted_states.push_back(std::move(combination_states[i]));
+    }
+    combinations = std::move(sorted);
+    combination_states = std::move(sorted_states);
   }
 };
+
+void checkMeasurements(std::span<const Measurement> ms, double t_s, const std::string& context) {
+  std::unordered_set<AgentId> seen;
+  for (const Measurement& m : ms) {
+    const std::string who = context + idText(m.id) + " at t = " + std::to_string(t_s) + " s";
+    if (!std::isfinite(m.x) || !std::isfinite(m.y) || !std::isfinite(m.theta) || !std::isfinite(m.v))
+      throw InputError(who + ": measurement has a non-finite value");
+    if (m.v < 0.0) throw InputError(who + ": negative speed " + std::to_string(m.v));
+    if (!(m.length_m > 0.0) || !(m.width_m > 0.0) || !std::isfinite(m.length_m) || !std::isfinite(m.width_m))
+      throw InputError(who + ": vehicle size must be positive and finite");
+    if (!seen.insert(m.id).second) throw InputError(who + ": measured twice in one update");
+  }
+}
 
 SceneFilter::SceneFilter(std::shared_ptr<const Map> map, FilterConfig config) {
   if (!map) throw InputError("SceneFilter: no map");
@@ -619,6 +676,11 @@ void SceneFilter::remove(AgentId id) {
 }
 std::vector<AgentIntention> SceneFilter::intentions() const { return impl_->intentions; }
 std::vector<Combination> SceneFilter::combinations() const { return impl_->combinations; }
+const std::vector<CombinationState>& SceneFilter::combinationStates() const { return impl_->combination_states; }
+double SceneFilter::time() const {
+  if (!impl_->initialised) throw InputError("SceneFilter: no update yet (predictions need a first update)");
+  return impl_->t_last;
+}
 const FilterDiagnostics& SceneFilter::diagnostics() const { return impl_->diag; }
 const FilterConfig& SceneFilter::config() const { return impl_->cfg; }
 const Map& SceneFilter::map() const { return *impl_->map; }

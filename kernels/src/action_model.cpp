@@ -96,8 +96,8 @@ double passAfterBound(double v, double d_entry_m, double d_stop_m, double v_othe
                       const ActionParams& p) {
   // Already at or inside the area: the agent is committed, braking now would only block it.
   if (!(d_entry_m > 0.0)) return kInf;
-  // The other has left the area: nothing to wait for.
-  if (!(d_exit_other_m > 0.0)) return kInf;
+  // The other has left the area (and stopped there, or the gap is over): nothing to wait for.
+  if (!(d_exit_other_m > 0.0) && !(v_other >= kStandingSpeed_mps)) return kInf;
 
   const double speed = nonNegative(v);
   // Where the agent waits: its yield line, or the entry itself once the yield line is behind it.
@@ -111,7 +111,9 @@ double passAfterBound(double v, double d_entry_m, double d_stop_m, double v_othe
   // A standing other will not clear the area under constant velocity: wait at the stop point.
   if (!(v_other >= kStandingSpeed_mps)) return stop_bound;
 
+  // Negative d_exit_other: the other left recently; the gap runs on from its exit.
   const double t_clear = d_exit_other_m / v_other + p.conflict_time_gap_s;
+  if (!(t_clear > 0.0)) return kInf;
   // a <= 2 (d_entry - v T) / T^2 keeps the agent out of the area until T, provided it is still
   // moving at T, i.e. v + a T >= 0, i.e. d_entry >= v T / 2. Otherwise the formula assumes
   // driving backwards after stopping (and would let the agent enter); the agent then cannot make

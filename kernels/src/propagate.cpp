@@ -120,17 +120,20 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
         if (ce.own_priority) continue;
         const double d_exit = ce.own_exit - (s - half);
         const double d_exit_j = ce.other_exit - (sj - half_j);
-        if (d_exit <= 0.0 || d_exit_j <= 0.0) continue;
+        if (d_exit <= 0.0) continue;
         const double d_entry = ce.own_entry - front;
         const double d_entry_j = ce.other_entry - (sj + half_j);
         bool before = false;
-        if (p.maneuvers) {
+        const bool known = p.maneuver_known == nullptr || ((p.maneuver_known[i] >> j) & 1u) != 0;
+        if (p.maneuvers && known) {
           before = ((bits >> j) & 1u) != 0;
         } else if (!ce.other_priority) {
           const double t_i = std::max(d_entry, 0.0) / std::max(v, 0.1);
           const double t_j = std::max(d_entry_j, 0.0) / std::max(vj, 0.1);
           before = t_i < t_j;
         }
+        // Once the other has left, only an agent passing after it still keeps the time gap.
+        if (d_exit_j <= 0.0 && (before || d_exit_j <= -vj * ap.conflict_time_gap_s)) continue;
         if (before) {
           b.conflict_min = std::max(b.conflict_min, passBeforeBound(v, d_exit, vj, d_entry_j, ap));
         } else {

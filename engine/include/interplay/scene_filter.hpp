@@ -27,6 +27,10 @@ struct Measurement {
   double length_m = 4.5, width_m = 1.8;
 };
 
+/// Checks one update's measurements: finite values, speed >= 0, positive size, unique ids. Throws
+/// InputError starting with `context` and naming the agent id and the time.
+void checkMeasurements(std::span<const Measurement> measurements, double t_s, const std::string& context);
+
 /// One route hypothesis of an agent with its probability.
 struct RouteBelief {
   std::vector<LaneId> lanes;
@@ -63,6 +67,23 @@ struct Combination {
   };
   std::vector<Part> parts;  ///< one per agent, in agent order of intentions()
   double probability = 0.0;
+};
+
+/// The weighted mean state of the particles of one combination (R, M), per agent: where the
+/// rollout of that combination starts, and the spread it starts with.
+struct CombinationState {
+  double probability = 0.0;
+  struct Agent {
+    AgentId id = 0;
+    std::size_t slot = 0;
+    int route = -1;                  ///< index into the agent's route set, -1 off the map
+    kernels::ManeuverBits mask = 0;  ///< which passing orders are hypotheses
+    kernels::ManeuverBits bits = 0;  ///< the orders (bit j: passes before slot j)
+    double x = 0.0, y = 0.0, theta = 0.0, v = 0.0, route_s = 0.0;
+    double var_pos_m2 = 0.0;         ///< mean of the x and y variances
+    double var_v_m2ps2 = 0.0;
+  };
+  std::vector<Agent> agents;  ///< in agent order of intentions()
 };
 
 /// What the last update did.
@@ -104,6 +125,10 @@ class SceneFilter {
   std::vector<AgentIntention> intentions() const;
   /// Joint P(R, M) over the combinations present, most probable first.
   std::vector<Combination> combinations() const;
+  /// The same combinations (same order) with their weighted mean states.
+  const std::vector<CombinationState>& combinationStates() const;
+  /// Time of the last update (s); throws InputError before the first update.
+  double time() const;
   const FilterDiagnostics& diagnostics() const;
   const FilterConfig& config() const;
   const Map& map() const;

@@ -27,6 +27,10 @@ struct ActionParams {
   double yaw_rate_max_rps = 1.5;       ///< |thetadot| limit of the lane-keeping law
   double stopped_speed_mps = 0.5;      ///< below this near a stop line the stop is served
   double stopped_distance_m = 3.0;     ///< "near" a stop line
+  /// Rollouts take a_max - rollout_sigma_factor * sigma_a (raised to a_min) as the mean action.
+  /// 0 (default): the upper bound itself, deterministic IDM-like driving. 1 would be the filter's
+  /// sampling mean, which with the paper's a_d = 0.7 < sigma_a = 1.5 brakes on every free road.
+  double rollout_sigma_factor = 0.0;
   bool interactions = true;            ///< false: the map-based model (no preceding/conflict bounds)
 };
 
@@ -52,7 +56,8 @@ double reachSpeedAtDistance(double v, double v_target, double distance_m, const 
 /// Upper bound for an agent passing AFTER another: it must not enter the conflict area before the
 /// other (constant speed v_other, d_exit_other to its exit) has left it plus the time gap. The
 /// agent may always stop at d_stop_m (its yield line or the area's entry, <= d_entry).
-/// d_exit_other <= 0 (already gone) gives no bound (kInf).
+/// d_exit_other <= 0: the other has left; the bound holds until the time gap after its exit is
+/// over (kInf after that, or when it stands beyond the exit).
 double passAfterBound(double v, double d_entry_m, double d_stop_m, double v_other, double d_exit_other_m,
                       const ActionParams& p);
 

@@ -24,6 +24,10 @@ struct PropagateParams {
   bool maneuvers = true;  ///< false: no passing-order hypotheses (yield to priority, else first come)
   std::uint64_t seed = 1;
   std::uint64_t step = 0;
+  /// Optional, one entry per agent slot: which passing-order bits of the agent's maneuver are
+  /// hypotheses. A conflict with an agent whose bit is not known is treated as without maneuvers.
+  /// Null: every bit is a hypothesis (the filter's case).
+  const ManeuverBits* maneuver_known = nullptr;
 };
 
 /// The bounds of one agent's action in one particle, with the influences that made them.

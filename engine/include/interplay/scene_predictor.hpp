@@ -1,0 +1,37 @@
+#pragma once
+// The paper's predictor: the scene filter for intentions, and for every route/maneuver combination
+// present in its particles one multi-agent rollout from the combination's mean state, weighted by
+// P(R, M). Combinations are independent and run in parallel. With interactions switched off in the
+// configuration this is the map-based model.
+
+#include "interplay/config.hpp"
+#include "interplay/prediction.hpp"
+#include "interplay/scene_filter.hpp"
+
+#include <memory>
+#include <string>
+
+namespace interplay {
+
+/// Beyond its route hypothesis (l_H ahead) a rollout needs more road: the route extended by the
+/// straightest successor lane, repeatedly, until it is at least min_length_m long or ends.
+Route extendRoute(const Map& map, const Route& route, double min_length_m);
+
+/// SceneFilter + rollouts behind the Predictor interface ("interactive" or "map-based").
+class ScenePredictor : public Predictor {
+ public:
+  /// Throws InputError for an invalid configuration.
+  ScenePredictor(std::shared_ptr<const Map> map, FilterConfig config);
+
+  std::string name() const override;
+  void update(double t_s, std::span<const Measurement> measurements) override;
+  ScenePrediction predict(const PredictOptions& options) const override;
+
+  const SceneFilter& filter() const { return filter_; }
+
+ private:
+  std::shared_ptr<const Map> map_;
+  SceneFilter filter_;
+};
+
+}  // namespace interplay

@@ -1,0 +1,231 @@
+#include "interplay/scene_predictor.hpp"
+
+#include "interplay/error.hpp"
+#include "interplay/kernels/rollout.hpp"
+#include "scene_tables_build.hpp"
+
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace interplay {
+
+namespace {
+
+double turning(const Lane& lane) {
+  return std::abs(wrapAngle(lane.centerline.headingAt(lane.length()) - lane.centerline.headingAt(0.0)));
+}
+
+std::vector<PassingOrder> ordersOf(const std::vector<CombinationState::Agent>& agents, kernels::ManeuverBits mask,
+                                   kernels::ManeuverBits bits) {
+  std::vector<PassingOrder> out;
+  for (const auto& b : agents)
+    if ((mask >> b.slot) & 1u) out.push_back({b.id, ((bits >> b.slot) & 1u) != 0});
+  return out;
+}
+
+kernels::Kinematics planAt(const std::vector<TrajectoryPoint>& plan, double t) {
+  if (t <= plan.front().t_s) return {plan.front().x, plan.front().y, plan.front().theta, plan.front().v};
+  for (std::size_t i = 1; i < plan.size(); ++i)
+    if (t <= plan[i].t_s) {
+      const TrajectoryPoint& a = plan[i - 1];
+      const TrajectoryPoint& b = plan[i];
+      const double u = (t - a.t_s) / (b.t_s - a.t_s);
+      return {a.x + u * (b.x - a.x), a.y + u * (b.y - a.y), a.theta + u * wrapAngle(b.theta - a.theta), a.v + u * (b.v - a.v)};
+    }
+  return {plan.back().x, plan.back().y, plan.back().theta, plan.back().v};
+}
+
+}  // namespace
+
+const AgentPrediction* ScenePrediction::agent(AgentId id) const {
+  for (const AgentPrediction& a : agents)
+    if (a.id == id) return &a;
+  return nullptr;
+}
+
+Route extendRoute(const Map& map, const Route& route, double min_length_m) {
+  std::vector<LaneIndex> lanes = route.lanes;
+  double length = route.length();
+  for (int guard = 0; guard < 64 && length < min_length_m; ++guard) {
+    const Lane& last = map.lane(lanes.back());
+    if (last.successors.empty()) break;
+    LaneIndex best = last.successors.front();
+    for (LaneIndex s : last.successors)
+      if (turning(map.lane(s)) < turning(map.lane(best))) best = s;
+    lanes.push_back(best);
+    length += map.lane(best).length();
+  }
+  if (lanes.size() == route.lanes.size()) return route;
+  return makeRoute(map, std::move(lanes), route.start_s_m);
+}
+
+ScenePredictor::ScenePredictor(std::shared_ptr<const Map> map, FilterConfig config)
+    : map_(map), filter_(std::move(map), std::move(config)) {}
+
+std::string ScenePredictor::name() const { return filter_.config().action.interactions ? "interactive" : "map-based"; }
+
+void ScenePredictor::update(double t_s, std::span<const Measurement> measurements) { filter_.update(t_s, measurements); }
+
+ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
+  const FilterConfig& cfg = filter_.config();
+  const double dt = cfg.action.dt_s;
+  const double t0 = filter_.time();
+  const double steps_f = options.horizon_s / dt;
+  if (!(options.horizon_s > 0.0) || !std::isfinite(options.horizon_s) || std::abs(steps_f - std::round(steps_f)) > 1e-6)
+    throw InputError("predict: horizon " + std::to_string(options.horizon_s) + " s must be a positive whole multiple of dt_s = " +
+                     std::to_string(dt) + " s");
+  const auto steps = static_cast<std::size_t>(std::round(steps_f));
+  const auto& states = filter_.combinationStates();
+  const auto intentions = filter_.intentions();
+
+  std::vector<kernels::FixedPlan> fixed;
+  std::optional<std::size_t> ego_slot;
+  if (options.ego) {
+    ego_slot = filter_.slot(*options.ego);  // throws for an unknown id
+    if (options.ego_plan.empty()) throw InputError("predict: ego agent " + std::to_string(*options.ego) + " given without a plan");
+    kernels::FixedPlan plan;
+    plan.slot = *ego_slot;
+    for (std::size_t k = 1; k <= steps; ++k) plan.states.push_back(planAt(options.ego_plan, t0 + static_cast<double>(k) * dt));
+    fixed.push_back(std::move(plan));
+  }
+
+  ScenePrediction out;
+  out.model = name();
+  out.t0_s = t0;
+  out.dt_s = dt;
+  out.horizon_s = static_cast<double>(steps) * dt;
+  out.combinations_total = states.size();
+  std::vector<std::size_t> chosen;
+  for (std::size_t c = 0; c < states.size(); ++c) {
+    const bool keep = states[c].probability >= options.min_probability &&
+                      (options.max_combinations == 0 || chosen.size() < options.max_combinations);
+    if (keep) chosen.push_back(c);
+    else out.pruned_probability += states[c].probability;
+  }
+
+  // Rollout tables: every route hypothesis extended far enough for the horizon.
+  const kernels::ParticleStore& particles = filter_.particles();
+  const std::size_t K = particles.agents();
+  std::vector<std::vector<Route>> extended(K);
+  std::vector<detail::SlotRoutes> slots(K);
+  for (const AgentIntention& it : intentions) {
+    const std::size_t slot = filter_.slot(it.id);
+    double v_max = it.mean_v;
+    for (const Route& r : filter_.routes(it.id)) {
+      for (LaneIndex l : r.lanes) v_max = std::max(v_max, map_->lane(l).speed_limit_mps);
+    }
+    for (const Route& r : filter_.routes(it.id))
+      extended[slot].push_back(extendRoute(*map_, r, r.start_s_m + 80.0 + 1.2 * v_max * out.horizon_s));
+    slots[slot] = {true, filter_.tables().length_m[slot], &extended[slot]};
+  }
+  const kernels::SceneTables tables = detail::buildSceneTables(*map_, slots, cfg.action);
+
+  kernels::PropagateParams pp;
+  pp.action = cfg.action;
+  pp.maneuvers = cfg.maneuvers;
+  std::vector<kernels::RolloutResult> results(chosen.size());
+  tbb::task_arena arena(cfg.threads == 0 ? tbb::task_arena::automatic : static_cast<int>(cfg.threads));
+  arena.execute([&] {
+    tbb::parallel_for(std::size_t{0}, chosen.size(), [&](std::size_t c) {
+      const CombinationState& cs = states[chosen[c]];
+      kernels::ParticleStore start(K, 1), scratch(K, 1);
+      std::vector<kernels::ManeuverBits> known(K, 0);
+      for (const auto& a : cs.agents) {
+        const std::size_t q = start.at(a.slot, 0);
+        start.x[q] = a.x;
+        start.y[q] = a.y;
+        start.theta[q] = a.theta;
+        start.v[q] = a.v;
+        start.route[q] = a.route < 0 ? kernels::ParticleStore::kNoRoute : static_cast<std::uint16_t>(a.route);
+        start.route_s[q] = a.route_s;
+        start.maneuver[q] = a.bits;
+        known[a.slot] = a.mask;
+      }
+      kernels::PropagateParams p = pp;
+      p.maneuver_known = known.data();
+      results[c] = kernels::rollout(start, scratch, tables, p, steps, fixed);
+    });
+  });
+
+  // Scene modes, then every agent's modes: the combinations in which the agent has the same route
+  // and passing orders are one mode of that agent (probabilities add; the trajectory is their
+  // probability-weighted mean and the spread includes the spread of the merged means).
+  const double q_var = 0.5 * (cfg.process_noise.x_m * cfg.process_noise.x_m + cfg.process_noise.y_m * cfg.process_noise.y_m);
+  struct Acc {
+    AgentMode mode;
+    std::vector<double> sx, sy, sc, ss, sv, s2;  // weighted sums per step
+  };
+  std::vector<std::vector<Acc>> acc(intentions.size());
+  for (std::size_t c = 0; c < chosen.size(); ++c) {
+    const CombinationState& cs = states[chosen[c]];
+    const kernels::RolloutResult& r = results[c];
+    SceneMode sm;
+    sm.probability = cs.probability;
+    for (std::size_t q = 0; q < cs.agents.size(); ++q) {
+      const auto& a = cs.agents[q];
+      std::vector<TrajectoryPoint> traj;
+      for (std::size_t k = 1; k <= steps; ++k) {
+        const kernels::Kinematics& st = r.states[a.slot * steps + k - 1];
+        traj.push_back({t0 + static_cast<double>(k) * dt, st.x, st.y, st.theta, st.v});
+      }
+      std::vector<LaneId> route;
+      if (a.route >= 0) route = intentions[q].routes[static_cast<std::size_t>(a.route)].lanes;
+      std::vector<PassingOrder> orders = ordersOf(cs.agents, a.mask, a.bits);
+      const bool left = r.left_route[a.slot] != 0;
+      auto it = std::find_if(acc[q].begin(), acc[q].end(), [&](const Acc& x) {
+        if (x.mode.route != route || x.mode.orders.size() != orders.size()) return false;
+        for (std::size_t m = 0; m < orders.size(); ++m)
+          if (x.mode.orders[m].other != orders[m].other || x.mode.orders[m].before != orders[m].before) return false;
+        return true;
+      });
+      if (it == acc[q].end()) {
+        Acc fresh;
+        fresh.mode.route = route;
+        fresh.mode.orders = orders;
+        for (auto* v : {&fresh.sx, &fresh.sy, &fresh.sc, &fresh.ss, &fresh.sv, &fresh.s2}) v->assign(steps, 0.0);
+        acc[q].push_back(std::move(fresh));
+        it = acc[q].end() - 1;
+      }
+      const double w = cs.probability;
+      it->mode.probability += w;
+      it->mode.left_map = it->mode.left_map || left;
+      for (std::size_t k = 0; k < steps; ++k) {
+        const double t = static_cast<double>(k + 1) * dt;
+        const double var = a.var_pos_m2 + a.var_v_m2ps2 * t * t + static_cast<double>(k + 1) * q_var;
+        it->sx[k] += w * traj[k].x;
+        it->sy[k] += w * traj[k].y;
+        it->sc[k] += w * std::cos(traj[k].theta);
+        it->ss[k] += w * std::sin(traj[k].theta);
+        it->sv[k] += w * traj[k].v;
+        it->s2[k] += w * (var + 0.5 * (traj[k].x * traj[k].x + traj[k].y * traj[k].y));
+      }
+      sm.agents.push_back(a.id);
+      sm.trajectories.push_back(std::move(traj));
+      sm.left_map.push_back(left ? 1 : 0);
+    }
+    out.combinations.push_back(std::move(sm));
+  }
+  std::vector<AgentPrediction> per_agent(intentions.size());
+  for (std::size_t q = 0; q < intentions.size(); ++q) {
+    per_agent[q].id = intentions[q].id;
+    for (Acc& x : acc[q]) {
+      const double W = x.mode.probability > 0.0 ? x.mode.probability : 1.0;
+      for (std::size_t k = 0; k < steps; ++k) {
+        const double mx = x.sx[k] / W, my = x.sy[k] / W;
+        x.mode.points.push_back({t0 + static_cast<double>(k + 1) * dt, mx, my, std::atan2(x.ss[k], x.sc[k]), x.sv[k] / W});
+        // E[var + |p|^2 / 2] - |mean|^2 / 2: the spread within and between the merged futures.
+        x.mode.sigma_m.push_back(std::sqrt(std::max(0.0, x.s2[k] / W - 0.5 * (mx * mx + my * my))));
+      }
+      per_agent[q].modes.push_back(std::move(x.mode));
+    }
+    std::stable_sort(per_agent[q].modes.begin(), per_agent[q].modes.end(),
+                     [](const AgentMode& x, const AgentMode& y) { return x.probability > y.probability; });
+  }
+  out.agents = std::move(per_agent);
+  return out;
+}
+
+}  // namespace interplay

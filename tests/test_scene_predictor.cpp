@@ -1,0 +1,279 @@
+// Rollouts and the interactive / map-based predictor on the built-in 4-way intersection (drawing
+// in test_routes.cpp).
+
+#include "../engine/src/scene_tables_build.hpp"
+#include "interplay/error.hpp"
+#include "interplay/json_map.hpp"
+#include "interplay/kernels/rollout.hpp"
+#include "interplay/scene_predictor.hpp"
+#include "scene_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+using namespace interplay;
+using namespace interplay::kernels;
+
+namespace {
+
+Route routeOf(const Map& map, std::vector<LaneId> ids, double start_s = 0.0) {
+  std::vector<LaneIndex> lanes;
+  for (LaneId id : ids) lanes.push_back(*map.find(id));
+  return makeRoute(map, lanes, start_s);
+}
+
+// A one-particle start state on the given routes (one route per agent), exactly on the centreline.
+struct RolloutScene {
+  Map map = loadBuiltinMap("intersection4");
+  std::vector<std::vector<Route>> routes;
+  SceneTables tables;
+  ParticleStore start;
+  PropagateParams params;
+
+  RolloutScene(const std::vector<std::vector<LaneId>>& route_ids, const std::vector<double>& s0,
+               const std::vector<double>& v0) {
+    std::vector<detail::SlotRoutes> slots;
+    for (const auto& ids : route_ids) routes.push_back({routeOf(map, ids)});
+    for (auto& r : routes) slots.push_back({true, 4.5, &r});
+    tables = buildSceneTablesFor(slots);
+    start.resize(routes.size(), 1);
+    for (std::size_t i = 0; i < routes.size(); ++i) {
+      const Route& r = routes[i][0];
+      const Vec2 p = r.path.pointAt(s0[i]);
+      start.x[i] = p.x();
+      start.y[i] = p.y();
+      start.theta[i] = r.path.headingAt(s0[i]);
+      start.v[i] = v0[i];
+      start.route[i] = 0;
+      start.route_s[i] = s0[i];
+    }
+  }
+  SceneTables buildSceneTablesFor(const std::vector<detail::SlotRoutes>& slots) {
+    return detail::buildSceneTables(map, slots, params.action);
+  }
+  RolloutResult run(std::size_t steps, std::span<const FixedPlan> fixed = {}) {
+    ParticleStore scratch(start.agents(), 1);
+    return rollout(start, scratch, tables, params, steps, fixed);
+  }
+  double sOf(std::size_t agent, const Kinematics& k) const { return routes[agent][0].path.project({k.x, k.y}).s_m; }
+};
+
+}  // namespace
+
+TEST(Rollout, SingleAgentOnAStraightLaneFollowsTheIdmRecurrence) {
+  RolloutScene sc({{41, 142, 22}}, {20.0}, {6.0});
+  const RolloutResult r = sc.run(50);
+  const ActionParams& ap = sc.params.action;
+  Kinematics k{sc.start.x[0], sc.start.y[0], 0.0, 6.0};
+  for (std::size_t step = 0; step < 50; ++step) {
+    const double v_lim = sc.map.lane(*sc.map.find(41)).speed_limit_mps;
+    const double a = std::min(ap.accel_max_mps2, idmAcceleration(k.v, v_lim, kInf, 0.0, ap));
+    k = integrate(k, a, 0.0, ap.dt_s);
+    EXPECT_NEAR(r.states[step].x, k.x, 1e-9) << step;
+    EXPECT_NEAR(r.states[step].y, -1.75, 1e-9) << step;
+    EXPECT_NEAR(r.states[step].v, k.v, 1e-9) << step;
+  }
+  EXPECT_EQ(r.left_route[0], 0);
+}
+
+namespace {
+
+// V0 turns left from the south (minor road, 8 m before the box at 5 m/s), V1 crosses from the west
+// (main road, 80 m before the box at 10 m/s): V0 can make it first, or wait. (Closer, the left
+// turn's curve speed makes passing first impossible, and V0 then passes after anyway.)
+RolloutScene crossingScene(bool v0_before) {
+  RolloutScene sc({{11, 114, 42}, {41, 142, 22}}, {92.0, 20.0}, {5.0, 10.0});
+  sc.start.maneuver[0] = v0_before ? 0b10u : 0u;
+  return sc;
+}
+
+}  // namespace
+
+TEST(Rollout, AgentPassingAfterKeepsTheTimeGapAtTheConflictArea) {
+  RolloutScene sc = crossingScene(false);
+  const PairSlice& slice = sc.tables.pair(0, 0, 1, 0);
+  ASSERT_EQ(slice.conflict_count, 1u);
+  const ConflictEntry& c = sc.tables.conflicts[slice.conflict_begin];
+  ASSERT_FALSE(c.own_priority);
+  const std::size_t steps = 60;
+  const RolloutResult r = sc.run(steps);
+  double t_v0_enters = kInf, t_v1_leaves = kInf;
+  for (std::size_t k = 0; k < steps; ++k) {
+    const double t = 0.2 * static_cast<double>(k + 1);
+    if (t_v0_enters == kInf && sc.sOf(0, r.states[k]) + 2.25 >= c.own_entry) t_v0_enters = t;
+    if (t_v1_leaves == kInf && sc.sOf(1, r.states[steps + k]) - 2.25 >= c.other_exit) t_v1_leaves = t;
+  }
+  ASSERT_LT(t_v1_leaves, kInf);
+  ASSERT_LT(t_v0_enters, kInf) << "V0 goes once V1 has passed";
+  EXPECT_GE(t_v0_enters, t_v1_leaves + sc.params.action.conflict_time_gap_s - 0.2 - 1e-9);
+}
+
+TEST(Rollout, AgentPassingBeforeLeavesTheAreaFirst) {
+  RolloutScene sc = crossingScene(true);
+  const ConflictEntry& c = sc.tables.conflicts[sc.tables.pair(0, 0, 1, 0).conflict_begin];
+  const std::size_t steps = 60;
+  const RolloutResult r = sc.run(steps);
+  double t_v0_leaves = kInf, t_v1_enters = kInf;
+  for (std::size_t k = 0; k < steps; ++k) {
+    const double t = 0.2 * static_cast<double>(k + 1);
+    if (t_v0_leaves == kInf && sc.sOf(0, r.states[k]) - 2.25 >= c.own_exit) t_v0_leaves = t;
+    if (t_v1_enters == kInf && sc.sOf(1, r.states[steps + k]) + 2.25 >= c.other_entry) t_v1_enters = t;
+  }
+  ASSERT_LT(t_v0_leaves, kInf);
+  EXPECT_LT(t_v0_leaves, t_v1_enters);
+  // V1 has right of way and is not slowed by V0.
+  const RolloutResult alone = RolloutScene({{41, 142, 22}}, {20.0}, {10.0}).run(steps);
+  for (std::size_t k = 0; k < steps; ++k) EXPECT_NEAR(r.states[steps + k].x, alone.states[k].x, 1e-9);
+}
+
+TEST(Rollout, AgentRunningPastItsRouteContinuesMapFreeAndIsFlagged) {
+  RolloutScene sc({{22}}, {90.0}, {10.0});  // 18 m before the end of the map
+  const RolloutResult r = sc.run(20);
+  EXPECT_EQ(r.left_route[0], 1);
+  const Kinematics& last = r.states.back();
+  EXPECT_GT(last.x, 108.0);
+  EXPECT_NEAR(last.y, -1.75, 1e-6);
+  EXPECT_TRUE(std::isfinite(last.v));
+}
+
+namespace {
+
+std::shared_ptr<const Map> intersection() { return std::make_shared<const Map>(loadBuiltinMap("intersection4")); }
+
+FilterConfig precise(unsigned threads = 0) {
+  FilterConfig c = preset("paper");
+  c.measurement_noise = {0.5, 0.5, 0.1, 0.5};
+  c.threads = threads;
+  return c;
+}
+
+std::vector<test::ScriptedAgent> leftTurnScene(const Map& map) {
+  test::ScriptedAgent v0{1, routeOf(map, {11, 114, 42}), test::driveStopGo(60.0, 8.0, 97.0, 7.0, 1.5)};
+  test::ScriptedAgent v1{2, routeOf(map, {41, 142, 22}), [](double t) { return 40.0 + 10.0 * t; }};
+  return {v0, v1};
+}
+
+void feed(Predictor& p, const std::vector<test::ScriptedAgent>& script, double t_end) {
+  for (int k = 0; 0.2 * k <= t_end + 1e-9; ++k) p.update(0.2 * k, test::measure(script, 0.2 * k));
+}
+
+}  // namespace
+
+TEST(ScenePredictor, CombinationProbabilitiesSumToOneMinusThePrunedMass) {
+  const auto map = intersection();
+  ScenePredictor p(map, precise());
+  feed(p, leftTurnScene(*map), 5.0);
+  PredictOptions all;
+  const ScenePrediction full = p.predict(all);
+  EXPECT_EQ(full.model, "interactive");
+  EXPECT_GT(full.combinations.size(), 3u);
+  double sum = 0.0;
+  for (const SceneMode& m : full.combinations) sum += m.probability;
+  EXPECT_NEAR(sum, 1.0, 1e-9);
+  EXPECT_EQ(full.pruned_probability, 0.0);
+  for (const AgentPrediction& a : full.agents) {
+    double s = 0.0;
+    for (const AgentMode& m : a.modes) {
+      s += m.probability;
+      ASSERT_EQ(m.points.size(), 50u);
+      ASSERT_EQ(m.sigma_m.size(), 50u);
+      EXPECT_NEAR(m.points.back().t_s, full.t0_s + 10.0, 1e-9);
+      for (std::size_t k = 1; k < m.sigma_m.size(); ++k) EXPECT_GE(m.sigma_m[k], m.sigma_m[k - 1] - 1e-9);
+    }
+    EXPECT_NEAR(s, 1.0, 1e-9);
+  }
+  PredictOptions top;
+  top.max_combinations = 3;
+  top.min_probability = 0.05;
+  const ScenePrediction pruned = p.predict(top);
+  EXPECT_LE(pruned.combinations.size(), 3u);
+  double kept = 0.0;
+  for (const SceneMode& m : pruned.combinations) kept += m.probability;
+  EXPECT_GT(pruned.pruned_probability, 0.0);
+  EXPECT_NEAR(kept + pruned.pruned_probability, 1.0, 1e-9);
+  EXPECT_EQ(pruned.combinations_total, full.combinations.size());
+}
+
+TEST(ScenePredictor, IdenticalForOneAndTwoThreads) {
+  const auto map = intersection();
+  ScenePredictor one(map, precise(1)), two(map, precise(2));
+  feed(one, leftTurnScene(*map), 5.0);
+  feed(two, leftTurnScene(*map), 5.0);
+  const ScenePrediction a = one.predict({}), b = two.predict({});
+  ASSERT_EQ(a.combinations.size(), b.combinations.size());
+  for (std::size_t c = 0; c < a.combinations.size(); ++c) {
+    EXPECT_EQ(a.combinations[c].probability, b.combinations[c].probability);
+    for (std::size_t q = 0; q < a.combinations[c].trajectories.size(); ++q)
+      for (std::size_t k = 0; k < a.combinations[c].trajectories[q].size(); ++k) {
+        EXPECT_EQ(a.combinations[c].trajectories[q][k].x, b.combinations[c].trajectories[q][k].x);
+        EXPECT_EQ(a.combinations[c].trajectories[q][k].y, b.combinations[c].trajectories[q][k].y);
+      }
+  }
+}
+
+TEST(ScenePredictor, MapBasedModelIgnoresTheOtherAgent) {
+  const auto map = intersection();
+  FilterConfig cfg = preset("map-based");
+  cfg.measurement_noise = precise().measurement_noise;
+  ScenePredictor p(map, cfg);
+  feed(p, leftTurnScene(*map), 5.0);
+  const ScenePrediction pr = p.predict({});
+  EXPECT_EQ(pr.model, "map-based");
+  for (const AgentPrediction& a : pr.agents)
+    for (const AgentMode& m : a.modes) EXPECT_TRUE(m.orders.empty());
+}
+
+TEST(ScenePredictor, EgoConditioningFixesThePlanAndTheOthersReact) {
+  const auto map = intersection();
+  ScenePredictor p(map, precise());
+  feed(p, leftTurnScene(*map), 5.0);
+  const double t0 = 5.0;
+  auto plan = [&](double v) {
+    std::vector<TrajectoryPoint> pts;
+    const Route r = routeOf(*map, {41, 142, 22});
+    for (int k = 0; k <= 50; ++k) {
+      const double s = 90.0 + v * 0.2 * k;
+      const Vec2 q = r.path.pointAt(s);
+      pts.push_back({t0 + 0.2 * k, q.x(), q.y(), 0.0, v});
+    }
+    return pts;
+  };
+  PredictOptions go, stop;
+  go.ego = stop.ego = 2;
+  go.ego_plan = plan(10.0);
+  stop.ego_plan = plan(0.0);  // V1 stands 10 m before the junction
+  const ScenePrediction a = p.predict(go), b = p.predict(stop);
+  for (const SceneMode& m : a.combinations) {
+    EXPECT_NEAR(m.trajectories[1].back().x, go.ego_plan.back().x, 1e-9);
+  }
+  // With V1 standing still, V0's most probable future differs (it no longer waits for V1 to pass).
+  const AgentMode& a0 = a.agent(1)->modes.front();
+  const AgentMode& b0 = b.agent(1)->modes.front();
+  double diff = 0.0;
+  for (std::size_t k = 0; k < a0.points.size(); ++k)
+    diff = std::max(diff, std::hypot(a0.points[k].x - b0.points[k].x, a0.points[k].y - b0.points[k].y));
+  EXPECT_GT(diff, 1.0);
+}
+
+TEST(ScenePredictor, RejectsBadRequests) {
+  const auto map = intersection();
+  ScenePredictor p(map, precise());
+  EXPECT_THROW(p.predict({}), InputError) << "before any update";
+  feed(p, leftTurnScene(*map), 1.0);
+  PredictOptions o;
+  o.horizon_s = 0.0;
+  EXPECT_THROW(p.predict(o), InputError);
+  o.horizon_s = -1.0;
+  EXPECT_THROW(p.predict(o), InputError);
+  o.horizon_s = 1.3;
+  EXPECT_THROW(p.predict(o), InputError);
+  o.horizon_s = 2.0;
+  o.ego = 99;
+  o.ego_plan = {{1.0, 0, 0, 0, 0}};
+  EXPECT_THROW(p.predict(o), InputError);
+  o.ego = 1;
+  o.ego_plan.clear();
+  EXPECT_THROW(p.predict(o), InputError);
+}
