@@ -33,6 +33,9 @@ add_library(interplay_engine
   src/metrics.cpp
   src/baselines.cpp
   src/prediction_io.cpp
+  src/simulator.cpp
+  src/experiments.cpp
+  src/reproduce.cpp
   ${_builtin_cpp}
 )
 add_library(interplay::engine ALIAS interplay_engine)

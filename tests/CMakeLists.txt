@@ -19,6 +19,8 @@ add_executable(interplay_tests
   test_scene_filter.cpp
   test_scene_predictor.cpp
   test_prediction_io.cpp
+  test_simulator.cpp
+  test_paper_scenes.cpp
   test_metrics.cpp
   test_baselines.cpp
   reference_propagate.cpp
@@ -34,3 +36,5 @@ gtest_discover_tests(interplay_tests DISCOVERY_TIMEOUT 60)
 
 # The command-line program, end to end.
 add_test(NAME cli.map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:interplay>)
+# The plotting script of `interplay reproduce` (skips when /usr/bin/python3 has no matplotlib).
+add_test(NAME plot.reproduce COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_reproduce.sh)

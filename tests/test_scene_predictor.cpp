@@ -248,12 +248,18 @@ TEST(ScenePredictor, EgoConditioningFixesThePlanAndTheOthersReact) {
   for (const SceneMode& m : a.combinations) {
     EXPECT_NEAR(m.trajectories[1].back().x, go.ego_plan.back().x, 1e-9);
   }
-  // With V1 standing still, V0's most probable future differs (it no longer waits for V1 to pass).
-  const AgentMode& a0 = a.agent(1)->modes.front();
-  const AgentMode& b0 = b.agent(1)->modes.front();
+  // V0 reacts: in the mode where it passes after V1, it waits for a V1 that never comes.
   double diff = 0.0;
-  for (std::size_t k = 0; k < a0.points.size(); ++k)
-    diff = std::max(diff, std::hypot(a0.points[k].x - b0.points[k].x, a0.points[k].y - b0.points[k].y));
+  for (const AgentMode& ma : a.agent(1)->modes)
+    for (const AgentMode& mb : b.agent(1)->modes) {
+      if (ma.route != mb.route || ma.orders.size() != mb.orders.size()) continue;
+      bool same_orders = true;
+      for (std::size_t q = 0; q < ma.orders.size(); ++q)
+        same_orders = same_orders && ma.orders[q].other == mb.orders[q].other && ma.orders[q].before == mb.orders[q].before;
+      if (!same_orders) continue;
+      for (std::size_t k = 0; k < ma.points.size(); ++k)
+        diff = std::max(diff, std::hypot(ma.points[k].x - mb.points[k].x, ma.points[k].y - mb.points[k].y));
+    }
   EXPECT_GT(diff, 1.0);
 }
 

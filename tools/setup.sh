@@ -6,6 +6,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libtbb-dev libbenchmark-dev libgtest-dev libgmock-dev
   libpugixml-dev libgeographiclib-dev nlohmann-json3-dev libcli11-dev librandom123-dev
+  python3 python3-matplotlib
 )
 missing=()
 for p in "${packages[@]}"; do

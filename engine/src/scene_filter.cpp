@@ -6,6 +6,7 @@
 #include "interplay/kernels/resample.hpp"
 #include "interplay/kernels/weight.hpp"
 #include "interplay/lane_matching.hpp"
+#include "interplay/scene_predictor.hpp"
 #include "scene_tables_build.hpp"
 
 #include <oneapi/tbb/blocked_range.h>
@@ -35,7 +36,8 @@ double msSince(Clock::time_point t0) { return std::chrono::duration<double, std:
 constexpr std::uint32_t kManeuverStream = 64;  // added to the slot: maneuver draws use their own streams
 constexpr double kReinitMahalanobis2 = 100.0;  // every particle 10 sigma away: the agent is lost
 constexpr std::size_t kMaxStepsPerUpdate = 1000;
-constexpr double kHistory_m = 60.0;  // lanes driven this far behind an agent are dropped from its routes
+constexpr double kHistory_m = 60.0;
+constexpr double kLookahead_m = 120.0;  // how far ahead the action model sees conflicts and curves  // lanes driven this far behind an agent are dropped from its routes
 
 struct AgentTrack {
   AgentId id = 0;
@@ -61,6 +63,7 @@ struct SceneFilter::Impl {
   ParticleStore store, scratch;
   kernels::SceneTables tables;
   std::vector<AgentTrack> agents;  // in order of first appearance
+  std::vector<std::vector<Route>> extended;  // per slot: the route hypotheses extended for the tables
   std::vector<std::uint8_t> slot_used;
   bool initialised = false;
   double t_last = 0.0;
@@ -214,9 +217,17 @@ struct SceneFilter::Impl {
   }
 
   // ---- tables and maneuvers ------------------------------------------------------------------
+  // The action model looks further ahead than the route hypotheses (l_H): conflicts with an agent
+  // still far from the junction matter while another waits for it. Each hypothesis is extended by
+  // its straightest continuation to kLookahead_m ahead; arc lengths are unchanged.
   void rebuildTables() {
     std::vector<detail::SlotRoutes> slots(slot_used.size());
-    for (const AgentTrack& a : agents) slots[a.slot] = {a.initialised, a.z.length_m, &a.routes};
+    extended.assign(slot_used.size(), {});
+    for (const AgentTrack& a : agents) {
+      for (const Route& r : a.routes)
+        extended[a.slot].push_back(extendRoute(*map, r, r.start_s_m + std::max(kLookahead_m, cfg.route_horizon_m)));
+      slots[a.slot] = {a.initialised, a.z.length_m, &extended[a.slot]};
+    }
     tables = detail::buildSceneTables(*map, slots, cfg.action);
   }
 
