@@ -111,7 +111,17 @@ FilterConfig everythingChanged() {
   return c;
 }
 
-TEST(Config, PresetNames) { EXPECT_THAT(presetNames(), ElementsAre("paper", "map-based")); }
+TEST(Config, PresetNames) { EXPECT_THAT(presetNames(), ElementsAre("paper", "map-based", "precise")); }
+
+TEST(Config, PrecisePresetTightensMeasurementAndProcessNoise) {
+  const FilterConfig p = preset("precise");
+  EXPECT_EQ(p.preset, "precise");
+  EXPECT_DOUBLE_EQ(p.measurement_noise.x_m, 1.0);
+  EXPECT_DOUBLE_EQ(p.measurement_noise.theta_rad, 0.2);
+  EXPECT_DOUBLE_EQ(p.process_noise.v_mps, 0.6);
+  EXPECT_TRUE(p.action.interactions);
+  EXPECT_EQ(p.particles, preset("paper").particles);
+}
 
 TEST(Config, PaperPresetIsTableTwo) {
   const FilterConfig c = preset("paper");

@@ -21,7 +21,7 @@ std::vector<CriterionResult> criteriaFor(const std::string& scene, std::uint64_t
   const SimResult sim = simulate(map, sc);
   ExperimentOptions eo;
   eo.filter = preset("paper");
-  eo.filter.measurement_noise = {0.5, 0.5, 0.1, 0.5};
+  eo.filter.measurement_noise = {0.5, 0.5, 0.1, 0.5};  // as `interplay reproduce` by default
   eo.filter.seed = seed;
   std::map<std::string, ExperimentRun> runs;
   for (const std::string& m : modelsForScene(scene)) runs.emplace(m, runExperiment(map, sim, m, eo));

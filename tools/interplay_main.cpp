@@ -241,7 +241,7 @@ int main(int argc, char** argv) {
   rep->add_option("--particles", rep_cmd.particles, "Particles N (default 1000)")->check(CLI::PositiveNumber);
   rep->add_option("--threads", rep_cmd.threads, "Worker threads (default: all cores)");
   rep->add_option("--config", rep_cmd.config,
-                  "Filter configuration JSON (default: the paper preset with R matched to the simulated sensor)");
+                  "Filter configuration JSON (default: the paper preset with R = 0.5 m, 0.1 rad, 0.5 m/s for the precise simulated sensor)");
   rep->add_flag("--force", rep_cmd.force, "Overwrite reproduce.json and summary.md in the output folder");
   rep->add_flag("!--no-plots", rep_cmd.plots, "Do not draw the PNG plots");
 

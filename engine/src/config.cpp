@@ -374,7 +374,7 @@ void validateWith(const FilterConfig& c, const Checker& check) {
 
 }  // namespace
 
-std::vector<std::string> presetNames() { return {"paper", "map-based"}; }
+std::vector<std::string> presetNames() { return {"paper", "map-based", "precise"}; }
 
 FilterConfig preset(std::string_view name) {
   FilterConfig config;  // the defaults are Table II
@@ -382,6 +382,15 @@ FilterConfig preset(std::string_view name) {
   if (name == "map-based") {
     config.preset = "map-based";
     config.action.interactions = false;
+    return config;
+  }
+  if (name == "precise") {
+    // The paper's model for precise measurements (drone recordings, simulation): with Table II's
+    // loose R the route evidence hardly accumulates, and a tight R with Table II's large Q leaves
+    // whole-scene particles with an ESS of a few percent once several agents are measured.
+    config.preset = "precise";
+    config.measurement_noise = {1.0, 1.0, 0.2, 1.0};
+    config.process_noise = {0.2, 0.2, 0.02, 0.6};
     return config;
   }
   std::string list;
