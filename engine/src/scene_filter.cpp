@@ -234,20 +234,25 @@ struct SceneFilter::Impl {
   // Which agents each agent negotiates a passing order with, per route (measured positions decide
   // which conflict areas are already passed).
   void updateRelevance() {
-    for (AgentTrack& a : agents) {
+    // Measured arc length (rear) of every agent on each of its routes, projected once per step.
+    std::vector<std::vector<double>> rear(agents.size());
+    for (std::size_t q = 0; q < agents.size(); ++q)
+      for (const Route& r : agents[q].routes)
+        rear[q].push_back(r.path.project({agents[q].z.x, agents[q].z.y}).s_m - 0.5 * agents[q].z.length_m);
+    for (std::size_t qa = 0; qa < agents.size(); ++qa) {
+      AgentTrack& a = agents[qa];
       a.relevant.assign(a.routes.size(), 0);
       if (!cfg.maneuvers || !cfg.action.interactions) continue;
       for (std::size_t k = 0; k < a.routes.size(); ++k) {
-        const double s_i = a.routes[k].path.project({a.z.x, a.z.y}).s_m - 0.5 * a.z.length_m;
-        for (const AgentTrack& b : agents) {
-          if (&a == &b || b.routes.empty()) continue;
+        for (std::size_t qb = 0; qb < agents.size(); ++qb) {
+          const AgentTrack& b = agents[qb];
+          if (qa == qb || b.routes.empty()) continue;
           bool rel = false;
           for (std::size_t kj = 0; kj < b.routes.size() && !rel; ++kj) {
-            const double s_j = b.routes[kj].path.project({b.z.x, b.z.y}).s_m - 0.5 * b.z.length_m;
             const kernels::PairSlice& slice = tables.pair(a.slot, k, b.slot, kj);
             for (std::uint32_t c = 0; c < slice.conflict_count && !rel; ++c) {
               const kernels::ConflictEntry& e = tables.conflicts[slice.conflict_begin + c];
-              rel = !e.own_priority && s_i < e.own_exit && s_j < e.other_exit;
+              rel = !e.own_priority && rear[qa][k] < e.own_exit && rear[qb][kj] < e.other_exit;
             }
           }
           if (rel) a.relevant[k] |= ManeuverBits{1} << b.slot;
@@ -403,8 +408,7 @@ struct SceneFilter::Impl {
       matches = matchLanes(*map, {m.x, m.y}, m.theta, matchOptions());
       if (needsNewRoutes(*a, matches)) continue_routes_from(*a);
     }
-    if (before_any.size() < slot_used.size()) before_any.resize(slot_used.size(), 0);
-    before_any.resize(slot_used.size());
+    before_any.resize(slot_used.size());  // slots never exceed kMaxAgents
     rebuildTables();
     updateRelevance();
     sampleNewManeuverBits(before_any);
@@ -435,14 +439,7 @@ struct SceneFilter::Impl {
         initialiseAgent(a, RandomPurpose::Initialise);
         entered = true;
       }
-    if (entered) {
-      rebuildTables();
-      for (AgentTrack& a : agents) {
-        ManeuverBits any = 0;
-        for (ManeuverBits r : a.relevant) any |= r;
-        a.relevant_any = any;
-      }
-    }
+    if (entered) rebuildTables();  // so that tables() marks the new agents active
     diag.ms_hypotheses += msSince(t0);
 
     // Weighting.
