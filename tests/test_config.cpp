@@ -41,6 +41,8 @@ void expectSame(const FilterConfig& a, const FilterConfig& b) {
   EXPECT_EQ(a.reinjection_probability, b.reinjection_probability);
   EXPECT_EQ(a.agent_timeout_s, b.agent_timeout_s);
   EXPECT_EQ(a.maneuvers, b.maneuvers);
+  EXPECT_EQ(a.route_switch_probability, b.route_switch_probability);
+  EXPECT_EQ(a.rollout_from_measurement, b.rollout_from_measurement);
   EXPECT_EQ(a.lane_match_heading_rad, b.lane_match_heading_rad);
   EXPECT_EQ(a.lane_match_margin_m, b.lane_match_margin_m);
   EXPECT_EQ(a.seed, b.seed);
@@ -82,6 +84,8 @@ FilterConfig everythingChanged() {
   c.reinjection_probability = 0.1 + 0.2;  // 0.30000000000000004
   c.agent_timeout_s = 2.75;
   c.maneuvers = false;
+  c.route_switch_probability = 0.07;
+  c.rollout_from_measurement = true;
   c.lane_match_heading_rad = std::numbers::pi / 3.0;
   c.lane_match_margin_m = 0.25;
   c.seed = std::numeric_limits<std::uint64_t>::max();
@@ -111,7 +115,21 @@ FilterConfig everythingChanged() {
   return c;
 }
 
-TEST(Config, PresetNames) { EXPECT_THAT(presetNames(), ElementsAre("paper", "map-based", "precise")); }
+TEST(Config, PresetNames) { EXPECT_THAT(presetNames(), ElementsAre("paper", "map-based", "precise", "interaction")); }
+
+TEST(Config, InteractionPresetIsPreciseWithTheEvalChanges) {
+  const FilterConfig p = preset("interaction");
+  EXPECT_EQ(p.preset, "interaction");
+  EXPECT_DOUBLE_EQ(p.measurement_noise.x_m, 0.5);
+  EXPECT_DOUBLE_EQ(p.process_noise.v_mps, preset("precise").process_noise.v_mps);
+  EXPECT_TRUE(p.rollout_from_measurement);
+  EXPECT_DOUBLE_EQ(p.route_switch_probability, 0.05);
+  EXPECT_DOUBLE_EQ(p.action.sigma_accel_mps2, 0.5);
+  EXPECT_TRUE(p.action.interactions);
+  EXPECT_FALSE(preset("paper").rollout_from_measurement);
+  EXPECT_EQ(preset("paper").route_switch_probability, 0.0);
+  EXPECT_EQ(parseFilterConfig(R"({"preset": "interaction"})", "x.json").preset, "interaction");
+}
 
 TEST(Config, PrecisePresetTightensMeasurementAndProcessNoise) {
   const FilterConfig p = preset("precise");
@@ -233,7 +251,7 @@ TEST(Config, RoundTripOfAModifiedConfiguration) {
 
 TEST(Config, ToJsonWritesEveryKey) {
   const nlohmann::json j = nlohmann::json::parse(toJson(FilterConfig{}));
-  EXPECT_EQ(j.size(), 1u + 9u + 1u + 3u);  // preset, 9 scalars, action, 3 sigma groups
+  EXPECT_EQ(j.size(), 1u + 11u + 1u + 3u);  // preset, 11 scalars, action, 3 sigma groups
   EXPECT_EQ(j.at("action").size(), 19u);
   for (const char* group : {"process_noise", "measurement_noise", "initial_noise"}) {
     EXPECT_EQ(j.at(group).size(), 4u) << group;

@@ -283,3 +283,51 @@ TEST(ScenePredictor, RejectsBadRequests) {
   o.ego_plan.clear();
   EXPECT_THROW(p.predict(o), InputError);
 }
+
+TEST(ScenePredictor, RolloutsFromTheMeasurementStartAtTheMeasuredState) {
+  const auto map = intersection();
+  FilterConfig cfg = precise();
+  cfg.rollout_from_measurement = true;
+  ScenePredictor p(map, cfg);
+  const auto scene = leftTurnScene(*map);
+  feed(p, scene, 5.0);
+  PredictOptions o;
+  o.horizon_s = 2.0;
+  const ScenePrediction pred = p.predict(o);
+  for (const AgentPrediction& a : pred.agents) {
+    const auto z = p.filter().lastMeasurement(a.id);
+    ASSERT_TRUE(z.has_value());
+    for (const AgentMode& m : a.modes) {
+      // One step of 0.2 s from the measured pose: about v dt along the measured heading.
+      const TrajectoryPoint& q = m.points.front();
+      const double along = (q.x - z->x) * std::cos(z->theta) + (q.y - z->y) * std::sin(z->theta);
+      const double across = -(q.x - z->x) * std::sin(z->theta) + (q.y - z->y) * std::cos(z->theta);
+      EXPECT_NEAR(along, z->v * 0.2, 0.1 + 0.5 * 0.2 * 0.2 * 8.0) << "agent " << a.id;
+      EXPECT_NEAR(across, 0.0, 0.1) << "agent " << a.id;
+    }
+  }
+  EXPECT_THROW(p.filter().lastMeasurement(987654), InputError);
+}
+
+TEST(SceneFilter, RouteRejuvenationKeepsEveryRouteAlive) {
+  // Without rejuvenation the particles may lose a route for good; with it every hypothesis keeps
+  // about p / routes of the particles at least, and results stay a pure function of the seed.
+  const auto map = intersection();
+  FilterConfig cfg = precise();
+  cfg.route_switch_probability = 0.05;
+  cfg.threads = 1;
+  ScenePredictor one(map, cfg);
+  cfg.threads = 2;
+  ScenePredictor two(map, cfg);
+  const auto scene = leftTurnScene(*map);
+  feed(one, scene, 8.0);
+  feed(two, scene, 8.0);
+  for (const AgentIntention& a : one.filter().intentions()) {
+    if (a.routes.size() < 2) continue;
+    for (const RouteBelief& r : a.routes) EXPECT_GT(r.probability, 0.0) << "agent " << a.id;
+  }
+  const auto ia = one.filter().intentions(), ib = two.filter().intentions();
+  ASSERT_EQ(ia.size(), ib.size());
+  for (std::size_t i = 0; i < ia.size(); ++i)
+    for (std::size_t r = 0; r < ia[i].routes.size(); ++r) EXPECT_EQ(ia[i].routes[r].probability, ib[i].routes[r].probability);
+}

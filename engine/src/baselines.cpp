@@ -220,6 +220,11 @@ class EkfBaseline final : public Predictor {
     initialised_ = true;
   }
 
+  void remove(AgentId id) override {
+    if (std::erase_if(tracks_, [&](const Track& tr) { return tr.id == id; }) == 0)
+      throw InputError(std::string(Model::kName) + ": remove: " + idText(id) + " is not tracked");
+  }
+
   ScenePrediction predict(const PredictOptions& options) const override {
     const std::string who = std::string(Model::kName) + " predict: ";
     if (!initialised_) throw InputError(who + "no update yet; call update() with measurements first");

@@ -33,8 +33,10 @@ void forEachTopLevelScalar(Target& c, Visit&& visit) {
   visit("particles", c.particles);
   visit("route_horizon_m", c.route_horizon_m);
   visit("reinjection_probability", c.reinjection_probability);
+  visit("route_switch_probability", c.route_switch_probability);
   visit("agent_timeout_s", c.agent_timeout_s);
   visit("maneuvers", c.maneuvers);
+  visit("rollout_from_measurement", c.rollout_from_measurement);
   visit("lane_match_heading_rad", c.lane_match_heading_rad);
   visit("lane_match_margin_m", c.lane_match_margin_m);
   visit("seed", c.seed);
@@ -331,6 +333,7 @@ void validateWith(const FilterConfig& c, const Checker& check) {
                 "between 1 and " + std::to_string(kMaxParticles), static_cast<double>(c.particles));
   check.positive(c.route_horizon_m, "/route_horizon_m");
   check.probability(c.reinjection_probability, "/reinjection_probability");
+  check.probability(c.route_switch_probability, "/route_switch_probability");
   check.positive(c.agent_timeout_s, "/agent_timeout_s");
   check.require(std::isfinite(c.lane_match_heading_rad) && c.lane_match_heading_rad > 0.0 &&
                     c.lane_match_heading_rad <= std::numbers::pi,
@@ -374,7 +377,7 @@ void validateWith(const FilterConfig& c, const Checker& check) {
 
 }  // namespace
 
-std::vector<std::string> presetNames() { return {"paper", "map-based", "precise"}; }
+std::vector<std::string> presetNames() { return {"paper", "map-based", "precise", "interaction"}; }
 
 FilterConfig preset(std::string_view name) {
   FilterConfig config;  // the defaults are Table II
@@ -391,6 +394,24 @@ FilterConfig preset(std::string_view name) {
     config.preset = "precise";
     config.measurement_noise = {1.0, 1.0, 0.2, 1.0};
     config.process_noise = {0.2, 0.2, 0.02, 0.6};
+    return config;
+  }
+  if (name == "interaction") {
+    // For INTERACTION drone recordings (`interplay eval`); tuned on DR_USA_Intersection_EP0
+    // vehicle_tracks_000.csv only (docs/eval.md), every other file is held out.
+    // Changes from Table II, each measured there (docs/eval.md): R for drone tracking; sigma_a
+    // 0.5 (Table II's 1.5 makes the sampling mean a_max - sigma_a brake on every free road, and the
+    // particle mean lags the measurements); b_d -1.5 and T_d 1.0 s for real drivers' braking and
+    // headways; rollouts start from the measurements; routes are rejuvenated at 5 % per step so that
+    // a hypothesis lost to resampling comes back when the vehicle turns.
+    config = preset("precise");
+    config.preset = "interaction";
+    config.measurement_noise = {0.5, 0.5, 0.1, 0.5};
+    config.rollout_from_measurement = true;
+    config.route_switch_probability = 0.05;
+    config.action.sigma_accel_mps2 = 0.5;
+    config.action.idm_brake_mps2 = -1.5;
+    config.action.idm_time_headway_s = 1.0;
     return config;
   }
   std::string list;

@@ -473,6 +473,7 @@ struct SceneFilter::Impl {
     kernels::gatherParticles(store, ancestors, scratch);
     std::swap(store, scratch);
     reinject(t_s);
+    switchRoutes(t_s);
     diag.ms_resample = msSince(t0);
   }
 
@@ -520,6 +521,29 @@ struct SceneFilter::Impl {
         if (a.last_seen_s == t_s) initialiseParticle(a, n, RandomPurpose::Reinject);
     }
     diag.reinjected = count;
+  }
+
+  // Route rejuvenation: each measured agent's route in each particle is redrawn uniformly from its
+  // hypotheses with probability route_switch_probability, so that a route hypothesis the particles
+  // lost can come back when the evidence turns (off by default: the paper keeps routes fixed).
+  void switchRoutes(double t_s) {
+    const double p = cfg.route_switch_probability;
+    if (p <= 0.0) return;
+    for (const AgentTrack& a : agents) {
+      if (a.last_seen_s != t_s || a.routes.size() < 2) continue;
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t n = r.begin(); n != r.end(); ++n) {
+          RandomStream rng(cfg.seed, RandomPurpose::RouteSwitch, step, static_cast<std::uint32_t>(a.slot),
+                           static_cast<std::uint32_t>(n));
+          if (rng.uniform() >= p) continue;
+          const std::size_t idx = store.at(a.slot, n);
+          const auto k = static_cast<std::uint16_t>(rng.below(static_cast<std::uint32_t>(a.routes.size())));
+          if (k == store.route[idx]) continue;
+          store.route[idx] = k;
+          store.route_s[idx] = a.routes[k].path.project({store.x[idx], store.y[idx]}).s_m;
+        }
+      });
+    }
   }
 
   // ---- intentions ----------------------------------------------------------------------------
@@ -698,6 +722,12 @@ const kernels::SceneTables& SceneFilter::tables() const { return impl_->tables; 
 const std::vector<Route>& SceneFilter::routes(AgentId id) const {
   for (const auto& a : impl_->agents)
     if (a.id == id) return a.routes;
+  throw InputError("SceneFilter: " + idText(id) + " is not tracked");
+}
+
+std::optional<Measurement> SceneFilter::lastMeasurement(AgentId id) const {
+  for (const auto& a : impl_->agents)
+    if (a.id == id) return a.last_seen_s == impl_->t_last ? std::optional<Measurement>(a.z) : std::nullopt;
   throw InputError("SceneFilter: " + idText(id) + " is not tracked");
 }
 

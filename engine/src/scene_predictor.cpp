@@ -123,6 +123,19 @@ ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
   }
   const kernels::SceneTables tables = detail::buildSceneTables(*map_, slots, cfg.action);
 
+  // Rollouts from the measurements: each agent's last measurement, with its arc length on every
+  // route hypothesis.
+  std::vector<std::optional<Measurement>> measured(K);
+  std::vector<std::vector<double>> measured_s(K);
+  if (cfg.rollout_from_measurement)
+    for (const AgentIntention& it : intentions) {
+      const std::size_t slot = filter_.slot(it.id);
+      measured[slot] = filter_.lastMeasurement(it.id);
+      if (!measured[slot]) continue;
+      for (const Route& r : filter_.routes(it.id))
+        measured_s[slot].push_back(r.path.project(Vec2(measured[slot]->x, measured[slot]->y)).s_m);
+    }
+
   kernels::PropagateParams pp;
   pp.action = cfg.action;
   pp.maneuvers = cfg.maneuvers;
@@ -141,6 +154,13 @@ ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
         start.v[q] = a.v;
         start.route[q] = a.route < 0 ? kernels::ParticleStore::kNoRoute : static_cast<std::uint16_t>(a.route);
         start.route_s[q] = a.route_s;
+        if (const auto& z = measured[a.slot]) {
+          start.x[q] = z->x;
+          start.y[q] = z->y;
+          start.theta[q] = z->theta;
+          start.v[q] = z->v;
+          if (a.route >= 0) start.route_s[q] = measured_s[a.slot][static_cast<std::size_t>(a.route)];
+        }
         start.maneuver[q] = a.bits;
         known[a.slot] = a.mask;
       }

@@ -31,8 +31,15 @@ struct FilterConfig {
   StateSigma measurement_noise{15.0, 15.0, 3.14, 15.0};  ///< R: sigma_z x/y, theta, v
   StateSigma initial_noise{1.0, 1.0, 0.03, 1.0};         ///< sigma_s: sampling around a first measurement
   double reinjection_probability = 0.001;      ///< particles replaced by samples from the measurement
+  /// Per step, particle and agent: the chance that the agent's route is redrawn uniformly from its
+  /// hypotheses (0 = the paper: routes stay fixed; a lost hypothesis then returns only by re-injection).
+  double route_switch_probability = 0.0;
   double agent_timeout_s = 1.0;                ///< an agent unmeasured this long is removed
   bool maneuvers = true;                       ///< false: one maneuver per agent (no passing orders)
+  /// Where rollouts start: false (the paper) from each combination's weighted mean state; true from
+  /// each agent's measurement of the last update (the combination still sets routes and maneuvers),
+  /// for precise sensors, where the particle mean lags the measurement.
+  bool rollout_from_measurement = false;
   double lane_match_heading_rad = std::numbers::pi / 4.0;  ///< lane matching heading tolerance
   double lane_match_margin_m = 0.5;            ///< lane matching lateral tolerance beyond the bounds
   std::uint64_t seed = 1;                      ///< results are a pure function of seed and input

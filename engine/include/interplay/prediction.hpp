@@ -79,6 +79,9 @@ class Predictor {
   virtual std::string name() const = 0;
   /// See SceneFilter::update; the same errors.
   virtual void update(double t_s, std::span<const Measurement> measurements) = 0;
+  /// Forgets a tracked agent at once (e.g. its track ended), instead of waiting for the timeout.
+  /// Throws InputError for an id that is not tracked.
+  virtual void remove(AgentId id) = 0;
   /// Throws InputError before the first update, for a horizon <= 0 or not a multiple of dt, or for
   /// an ego id that is not tracked.
   virtual ScenePrediction predict(const PredictOptions& options) const = 0;

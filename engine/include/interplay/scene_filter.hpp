@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -138,6 +139,9 @@ class SceneFilter {
   const kernels::SceneTables& tables() const;
   /// Route set of a tracked agent (empty when off the map). Throws InputError for an unknown id.
   const std::vector<Route>& routes(AgentId id) const;
+  /// The agent's measurement of the last update, or nullopt when it was not measured then. Throws
+  /// InputError for an unknown id.
+  std::optional<Measurement> lastMeasurement(AgentId id) const;
   /// Agent slot in the particle store. Throws InputError for an unknown id.
   std::size_t slot(AgentId id) const;
 

@@ -25,6 +25,7 @@ class ScenePredictor : public Predictor {
 
   std::string name() const override;
   void update(double t_s, std::span<const Measurement> measurements) override;
+  void remove(AgentId id) override { filter_.remove(id); }
   ScenePrediction predict(const PredictOptions& options) const override;
 
   const SceneFilter& filter() const { return filter_; }

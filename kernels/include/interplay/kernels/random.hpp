@@ -19,6 +19,7 @@ enum class RandomPurpose : std::uint64_t {
   Resample = 4,
   Reinject = 5,
   Rollout = 6,
+  RouteSwitch = 7,
 };
 
 /// A stream of random numbers for one (seed, purpose, step, agent, particle).
