@@ -36,6 +36,8 @@ add_library(interplay_engine
   src/simulator.cpp
   src/experiments.cpp
   src/reproduce.cpp
+  src/tracks.cpp
+  src/evaluation.cpp
   ${_builtin_cpp}
 )
 add_library(interplay::engine ALIAS interplay_engine)

@@ -23,6 +23,8 @@ add_executable(interplay_tests
   test_paper_scenes.cpp
   test_metrics.cpp
   test_baselines.cpp
+  test_tracks.cpp
+  test_evaluation.cpp
   reference_propagate.cpp
   test_support.cpp
 )

@@ -66,5 +66,37 @@ check "help lists map" grep -q "map" "$tmp/help.txt"
 "$bin" map --help > "$tmp/help.txt"
 check "map help lists --svg" grep -q -- "--svg" "$tmp/help.txt"
 
+# eval: argument and input errors are one line naming the problem.
+"$bin" eval --help > "$tmp/help.txt"
+check "eval help lists --dataset" grep -q -- "--dataset" "$tmp/help.txt"
+"$bin" eval > /dev/null 2> "$tmp/err.txt"
+check "eval without input exits non-zero" test $? -ne 0
+check "eval without input says what it needs" grep -q "needs --map and --tracks" "$tmp/err.txt"
+printf 'track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n1,1,100,car,1,2\n' > "$tmp/short.csv"
+"$bin" eval --map builtin:intersection4 --tracks "$tmp/short.csv" > /dev/null 2> "$tmp/err.txt"
+check "eval of a broken track file exits non-zero" test $? -ne 0
+check "eval error names file and line" grep -q "short.csv:2: 6 fields" "$tmp/err.txt"
+check "eval error is one line" test "$(wc -l < "$tmp/err.txt")" -eq 1
+
+# eval end to end on the shared TestScenarioForScripts sample, in dataset mode (skipped without it).
+shared="${INTERPLAY_SHARED_DATA:-$(dirname "$0")/../../shared/data}/interaction"
+if [ -d "$shared/tracks/TestScenarioForScripts" ]; then
+  "$bin" eval --dataset "$shared" --scenario TestScenarioForScripts --json "$tmp/eval.json" \
+      --predictions "$tmp/pred.csv" --particles 200 > "$tmp/eval.txt" 2> "$tmp/err.txt"
+  check "eval dataset mode exits 0" test $? -eq 0
+  check "eval prints the interacting table" grep -q "Interacting subset" "$tmp/eval.txt"
+  check "eval progress bar on stderr" grep -q "frames/s" "$tmp/err.txt"
+  for key in '"models"' '"runtime"' '"samples"' '"route_unmatched"' '"ms_per_step_p99"' '"min_ade6"'; do
+    check "eval json has $key" grep -q "$key" "$tmp/eval.json"
+  done
+  check "eval predictions csv header" grep -q "^case_id,track_id,frame_id,timestamp_ms,x1,y1" "$tmp/pred.csv"
+  "$bin" eval --dataset "$shared" --scenario TestScenarioForScripts --json "$tmp/eval.json" > /dev/null 2> "$tmp/err.txt"
+  check "eval does not overwrite its json unasked" test $? -ne 0
+  "$bin" eval --dataset "$shared" --scenario NoSuchScenario > /dev/null 2> "$tmp/err.txt"
+  check "eval unknown scenario names the map" grep -q "NoSuchScenario.osm" "$tmp/err.txt"
+else
+  echo "cli: eval end-to-end checks skipped: no shared data at $shared"
+fi
+
 echo "cli: $passes passed, $failures failed"
 test "$failures" -eq 0

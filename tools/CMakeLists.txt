@@ -1,4 +1,4 @@
-add_executable(interplay interplay_main.cpp)
+add_executable(interplay interplay_main.cpp cli_common.cpp eval_command.cpp)
 target_link_libraries(interplay PRIVATE interplay::engine CLI11::CLI11 nlohmann_json::nlohmann_json
                                         interplay_warnings)
 target_compile_definitions(interplay PRIVATE INTERPLAY_PLOT_SCRIPT="${CMAKE_SOURCE_DIR}/tools/plot_reproduce.py")

@@ -1,5 +1,7 @@
 // interplay: command-line front end of the interaction-aware prediction engine.
 
+#include "cli_common.hpp"
+#include "eval_command.hpp"
 #include "interplay/error.hpp"
 #include "interplay/reproduce.hpp"
 #include "interplay/json_map.hpp"
@@ -21,6 +23,10 @@
 
 namespace {
 
+using interplay::cli::parseOrigin;
+using interplay::cli::progressBar;
+using interplay::cli::writeFileOnce;
+
 struct MapCommand {
   std::string map;
   std::string origin;
@@ -29,25 +35,6 @@ struct MapCommand {
   bool force = false;
   double horizon_m = 30.0;
 };
-
-std::pair<double, double> parseOrigin(const std::string& text) {
-  std::istringstream is(text);
-  double lat = 0.0, lon = 0.0;
-  char comma = 0;
-  if (!(is >> lat >> comma >> lon) || comma != ',' || !(is >> std::ws).eof() || !std::isfinite(lat) ||
-      !std::isfinite(lon) || std::abs(lat) > 90.0 || std::abs(lon) > 180.0)
-    throw interplay::InputError("--origin '" + text + "': expected LAT,LON in degrees, e.g. 0,0 or 49.0,8.4");
-  return {lat, lon};
-}
-
-void writeFileOnce(const std::string& path, const std::string& content, bool force) {
-  if (!force && std::filesystem::exists(path))
-    throw interplay::InputError(path + ": exists; not overwritten (pass --force to replace it)");
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw interplay::InputError(path + ": cannot be written");
-  out << content;
-  if (!out) throw interplay::InputError(path + ": write failed");
-}
 
 struct ReproduceCommand {
   std::string out;
@@ -59,16 +46,6 @@ struct ReproduceCommand {
   bool force = false;
   bool plots = true;
 };
-
-// A progress bar on stderr: done fraction, what runs now, elapsed time and ETA.
-void progressBar(const std::string& what, double fraction, std::chrono::steady_clock::time_point t0) {
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const double eta = fraction > 0.0 ? elapsed * (1.0 - fraction) / fraction : 0.0;
-  const int width = 30, filled = static_cast<int>(fraction * width);
-  std::fprintf(stderr, "\r[%s%s] %5.1f%%  %-36s %5.0f s, ETA %4.0f s", std::string(static_cast<std::size_t>(filled), '#').c_str(),
-               std::string(static_cast<std::size_t>(width - filled), '.').c_str(), 100.0 * fraction, what.c_str(), elapsed, eta);
-  if (fraction >= 1.0) std::fprintf(stderr, "\n");
-}
 
 interplay::FilterConfig filterConfig(const std::string& file, std::size_t particles, unsigned threads) {
   interplay::FilterConfig cfg = file.empty() ? interplay::preset("paper") : interplay::loadFilterConfig(file);
@@ -254,6 +231,9 @@ int main(int argc, char** argv) {
   demo->add_option("--seed", demo_cmd.seed, "Scene and filter seed (default 1)");
   demo->add_flag("--force", demo_cmd.force, "Overwrite the files in a given --out folder");
 
+  interplay::cli::EvalCommand eval_cmd;
+  CLI::App* eval = interplay::cli::addEvalCommand(app, eval_cmd);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -263,6 +243,7 @@ int main(int argc, char** argv) {
     if (*map) return runMap(map_cmd);
     if (*rep) return runReproduce(rep_cmd);
     if (*demo) return runDemo(demo_cmd);
+    if (*eval) return interplay::cli::runEval(eval_cmd);
   } catch (const interplay::Error& e) {
     std::cerr << "interplay: " << e.what() << "\n";
     return 1;

@@ -1,0 +1,584 @@
+#include "interplay/evaluation.hpp"
+
+#include "interplay/error.hpp"
+#include "interplay/lane_matching.hpp"
+#include "interplay/metrics.hpp"
+#include "interplay/prediction_io.hpp"
+#include "interplay/scene_predictor.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <unordered_map>
+
+namespace interplay {
+
+const char* toString(RouteMatch::Status status) {
+  switch (status) {
+    case RouteMatch::Status::Determined: return "determined";
+    case RouteMatch::Status::Ambiguous: return "ambiguous";
+    case RouteMatch::Status::Unmatched: return "unmatched";
+    case RouteMatch::Status::NoHypotheses: return "no_hypotheses";
+  }
+  return "?";
+}
+
+RouteMatch matchTrueRoute(const Map& map, std::span<const Route> hypotheses, std::span<const TrajectoryPoint> future,
+                          const RouteMatchOptions& options) {
+  RouteMatch out;
+  if (hypotheses.empty()) return out;
+  if (future.empty()) throw InputError("matchTrueRoute: the true future is empty");
+  for (std::size_t h = 0; h < hypotheses.size(); ++h) {
+    const Route& route = hypotheses[h];
+    const PolylineProjection now = route.path.project(Vec2(future[0].x, future[0].y));
+    const double s_end = std::min(now.s_m + options.horizon_m, route.length());
+    bool holds = true;
+    for (const TrajectoryPoint& p : future) {
+      const PolylineProjection q = route.path.project(Vec2(p.x, p.y));
+      if (q.s_m >= s_end - 1e-6) break;  // beyond what this hypothesis says
+      const std::size_t k = route.laneAt(q.s_m);
+      const double half_width = 0.5 * map.lane(route.lanes[k]).widthAt(q.s_m - route.lane_start_s_m[k]);
+      if (q.distance_m > half_width + options.lateral_margin_m) {
+        holds = false;
+        break;
+      }
+    }
+    if (holds) out.consistent.push_back(h);
+  }
+  if (out.consistent.empty()) out.status = RouteMatch::Status::Unmatched;
+  else if (out.consistent.size() == hypotheses.size()) out.status = RouteMatch::Status::Ambiguous;
+  else out.status = RouteMatch::Status::Determined;
+  return out;
+}
+
+namespace {
+
+double pointSegmentDistance(const Vec2& p, const Vec2& a, const Vec2& b) {
+  const Vec2 ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
+// Segment i of a polyline (a single point is a zero-length segment).
+std::pair<Vec2, Vec2> segment(std::span<const TrajectoryPoint> pts, std::size_t i) {
+  const std::size_t j = std::min(i + 1, pts.size() - 1);
+  return {Vec2(pts[i].x, pts[i].y), Vec2(pts[j].x, pts[j].y)};
+}
+
+}  // namespace
+
+double pathDistance(std::span<const TrajectoryPoint> a, std::span<const TrajectoryPoint> b) {
+  double best = std::numeric_limits<double>::infinity();
+  if (a.empty() || b.empty()) return best;
+  const std::size_t na = std::max<std::size_t>(1, a.size() - 1), nb = std::max<std::size_t>(1, b.size() - 1);
+  for (std::size_t i = 0; i < na; ++i) {
+    const auto [a0, a1] = segment(a, i);
+    for (std::size_t j = 0; j < nb; ++j) {
+      const auto [b0, b1] = segment(b, j);
+      // Two segments: the distance is attained at an endpoint unless they intersect.
+      const Vec2 r = a1 - a0, s = b1 - b0;
+      const double denom = r.x() * s.y() - r.y() * s.x();
+      if (std::abs(denom) > 1e-12) {
+        const Vec2 d = b0 - a0;
+        const double t = (d.x() * s.y() - d.y() * s.x()) / denom, u = (d.x() * r.y() - d.y() * r.x()) / denom;
+        if (t >= 0.0 && t <= 1.0 && u >= 0.0 && u <= 1.0) return 0.0;
+      }
+      best = std::min({best, pointSegmentDistance(a0, b0, b1), pointSegmentDistance(a1, b0, b1),
+                       pointSegmentDistance(b0, a0, a1), pointSegmentDistance(b1, a0, a1)});
+    }
+  }
+  return best;
+}
+
+std::optional<double> MeanStat::mean() const {
+  if (n == 0) return std::nullopt;
+  return sum / static_cast<double>(n);
+}
+
+namespace {
+
+constexpr double kTimeEps_s = 1e-6;
+
+bool isSceneModel(const std::string& name) { return name == "interactive" || name == "map-based"; }
+
+std::unique_ptr<Predictor> makeModel(const std::string& name, std::shared_ptr<const Map> map, const EvalOptions& options) {
+  if (isSceneModel(name)) {
+    FilterConfig cfg = options.filter;
+    cfg.action.interactions = name == "interactive";
+    if (name == "map-based") cfg.preset = "map-based";
+    return std::make_unique<ScenePredictor>(std::move(map), cfg);
+  }
+  BaselineConfig b = options.baseline;
+  b.dt_s = options.filter.action.dt_s;
+  b.agent_timeout_s = options.filter.agent_timeout_s;
+  if (name == "ctrv") return makeBaseline(BaselineModel::ConstantTurnRateAndVelocity, b);
+  if (name == "cv") return makeBaseline(BaselineModel::ConstantVelocity, b);
+  throw InputError("eval: unknown model '" + name + "' (the models are: interactive, map-based, ctrv, cv)");
+}
+
+bool isMultiple(double value, double step) {
+  const double k = value / step;
+  return k > 0.5 && std::abs(k - std::round(k)) < 1e-6;
+}
+
+std::string horizonKey(double h) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", h);
+  return buf;
+}
+
+MetricSet emptySet(std::size_t horizons) {
+  MetricSet m;
+  for (auto* v : {&m.ml_fde, &m.wrmse, &m.min_ade6, &m.min_fde6, &m.nll, &m.miss}) v->assign(horizons, MeanStat{});
+  return m;
+}
+
+// One sample's metrics for one model, added to a set.
+void addSample(MetricSet& set, const AgentPrediction& pred, std::span<const TrajectoryPoint> truth, double t0,
+               const std::vector<double>& horizons) {
+  ++set.samples;
+  for (std::size_t h = 0; h < horizons.size(); ++h) {
+    const double H = horizons[h];
+    if (const auto v = mlFde(pred, truth, t0, H)) set.ml_fde[h].add(*v);
+    if (const auto v = weightedRmse(pred, truth, t0, H)) set.wrmse[h].add(*v);
+    if (const auto v = minAde(pred, truth, t0, H, 6)) set.min_ade6[h].add(*v);
+    if (const auto v = minFde(pred, truth, t0, H, 6)) set.min_fde6[h].add(*v);
+    if (const auto v = mixtureNll(pred, truth, t0, H)) set.nll[h].add(*v);
+    if (const auto v = isMiss(pred, truth, t0, H, 6)) set.miss[h].add(*v ? 1.0 : 0.0);
+  }
+}
+
+double percentile(std::vector<double> values, double q) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const double pos = q * static_cast<double>(values.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, values.size() - 1);
+  return values[lo] + (pos - static_cast<double>(lo)) * (values[hi] - values[lo]);
+}
+
+double msSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Does a hypothesis (lane indices) lie on a true route (lane ids), as a contiguous part of it?
+bool onTrueRoute(const Map& map, const Route& hypothesis, const std::vector<LaneId>& truth) {
+  if (hypothesis.lanes.empty()) return false;
+  const LaneId first = map.lane(hypothesis.lanes.front()).id;
+  for (std::size_t start = 0; start < truth.size(); ++start) {
+    if (truth[start] != first) continue;
+    bool ok = true;
+    for (std::size_t k = 0; k < hypothesis.lanes.size() && ok; ++k)
+      ok = start + k < truth.size() && truth[start + k] == map.lane(hypothesis.lanes[k]).id;
+    if (ok) return true;
+  }
+  return false;
+}
+
+struct Sample {
+  const Track* track = nullptr;
+  std::size_t track_index = 0;
+  bool interacting = false;
+};
+
+}  // namespace
+
+EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>& files, const EvalOptions& options) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  validate(options.filter);
+  const double dt = options.filter.action.dt_s;
+  if (options.models.empty()) throw InputError("eval: no models given");
+  for (const std::string& m : options.models) makeModel(m, map, options);  // names checked up front
+  if (options.horizons_s.empty()) throw InputError("eval: no horizons given");
+  for (double h : options.horizons_s)
+    if (!isMultiple(h, dt))
+      throw InputError("eval: horizon " + horizonKey(h) + " s is not a positive multiple of the step " + horizonKey(dt) + " s");
+  if (!isMultiple(options.sample_period_s, dt))
+    throw InputError("eval: the sample period " + horizonKey(options.sample_period_s) +
+                     " s is not a positive multiple of the step " + horizonKey(dt) + " s");
+  if (!options.true_routes.empty() && options.true_routes.size() != files.size())
+    throw InputError("eval: true routes given for " + std::to_string(options.true_routes.size()) + " files, but there are " +
+                     std::to_string(files.size()));
+  const double max_h = *std::max_element(options.horizons_s.begin(), options.horizons_s.end());
+  const double min_h = *std::min_element(options.horizons_s.begin(), options.horizons_s.end());
+  const std::string interpret_model = options.interpret_model.empty() ? options.models.front() : options.interpret_model;
+  if (options.interpret_csv &&
+      std::find(options.models.begin(), options.models.end(), interpret_model) == options.models.end())
+    throw InputError("eval: the predictions are to come from '" + interpret_model + "', which is not among the models");
+  if (options.interpret_csv && max_h < 3.0 - kTimeEps_s)
+    throw InputError("eval: the INTERPRET layout needs predictions of 3 s; the longest horizon is " + horizonKey(max_h) + " s");
+
+  EvalReport report;
+  report.step_s = dt;
+  report.horizons_s = options.horizons_s;
+  for (const std::string& m : options.models) {
+    ModelReport r;
+    r.name = m;
+    r.all = emptySet(options.horizons_s.size());
+    r.interacting = emptySet(options.horizons_s.size());
+    report.models.push_back(std::move(r));
+  }
+  const auto runtime_it = std::find(options.models.begin(), options.models.end(), "interactive");
+  const std::size_t runtime_index =
+      runtime_it != options.models.end() ? static_cast<std::size_t>(runtime_it - options.models.begin()) : 0;
+  report.runtime_model = options.models[runtime_index];
+  // Route match counts come from one scene model (the interactive one when it runs).
+  std::size_t route_index = options.models.size();
+  if (isSceneModel(options.models[runtime_index])) route_index = runtime_index;
+  else
+    for (std::size_t m = 0; m < options.models.size() && route_index == options.models.size(); ++m)
+      if (isSceneModel(options.models[m])) route_index = m;
+  RouteMatchOptions match_options = options.route_match;
+  match_options.horizon_m = options.filter.route_horizon_m;
+  LaneMatchOptions lane_options;
+  lane_options.max_heading_error_rad = options.filter.lane_match_heading_rad;
+  lane_options.lateral_margin_m = options.filter.lane_match_margin_m;
+
+  const auto step_ms = static_cast<std::int64_t>(std::llround(dt * 1000.0));
+  std::size_t frames_total = 0;
+  for (const TrackFile& f : files) {
+    if (f.vehicles.empty()) continue;
+    if (step_ms % f.frame_period_ms != 0)
+      throw InputError(f.path + ": the frame period " + std::to_string(f.frame_period_ms) + " ms does not divide the step " +
+                       std::to_string(step_ms) + " ms");
+    frames_total += static_cast<std::size_t>(f.last_frame - f.first_frame + 1);
+  }
+  double agents_sum = 0.0;
+  std::vector<double> runtime_steps;
+  std::size_t frames_done = 0, case_id = 0;
+  if (options.interpret_csv) *options.interpret_csv << interpretCsvHeader() << '\n';
+
+  for (std::size_t fi = 0; fi < files.size(); ++fi) {
+    const TrackFile& file = files[fi];
+    report.files.push_back(file.path);
+    report.vehicle_tracks += file.vehicles.size();
+    report.pedestrian_tracks += file.pedestrian_tracks;
+    for (const std::string& w : file.warnings) report.warnings.push_back(w);
+    if (file.vehicles.empty()) {
+      report.warnings.push_back(file.path + ": no vehicle tracks; nothing to evaluate in it");
+      continue;
+    }
+    const std::map<AgentId, std::vector<LaneId>>* truth_routes =
+        options.true_routes.empty() || options.true_routes[fi].empty() ? nullptr : &options.true_routes[fi];
+
+    // Index: for every timestamp, which (track, point) is there.
+    std::map<std::int64_t, std::vector<std::pair<std::size_t, std::size_t>>> at_time;
+    std::vector<std::vector<TrajectoryPoint>> truth(file.vehicles.size());
+    for (std::size_t t = 0; t < file.vehicles.size(); ++t) {
+      truth[t] = file.vehicles[t].trajectory();
+      for (std::size_t p = 0; p < file.vehicles[t].points.size(); ++p)
+        at_time[file.vehicles[t].points[p].timestamp_ms].emplace_back(t, p);
+    }
+    const std::int64_t t_first_ms = at_time.begin()->first, t_last_ms = at_time.rbegin()->first;
+    const auto sample_ms = static_cast<std::int64_t>(std::llround(options.sample_period_s * 1000.0));
+
+    std::vector<std::unique_ptr<Predictor>> models;
+    for (const std::string& m : options.models) models.push_back(makeModel(m, map, options));
+    std::set<AgentId> tracked;  // ids the models know
+
+    for (std::int64_t now_ms = t_first_ms; now_ms <= t_last_ms; now_ms += step_ms) {
+      const double t = static_cast<double>(now_ms) / 1000.0;
+      // Tracks that ended leave every model at once.
+      std::vector<Measurement> z;
+      std::set<AgentId> present;
+      if (const auto it = at_time.find(now_ms); it != at_time.end()) {
+        for (const auto& [ti, pi] : it->second) {
+          const Track& tr = file.vehicles[ti];
+          const TrackPoint& p = tr.points[pi];
+          z.push_back({tr.id, p.x, p.y, p.psi_rad, p.speed(), tr.length_m, tr.width_m});
+          present.insert(tr.id);
+          ++report.measurements;
+          if (matchLanes(*map, Vec2(p.x, p.y), p.psi_rad, lane_options).empty()) ++report.measurements_off_map;
+        }
+      }
+      for (auto it = tracked.begin(); it != tracked.end();) {
+        const auto tr = std::lower_bound(file.vehicles.begin(), file.vehicles.end(), *it,
+                                         [](const Track& a, AgentId id) { return a.id < id; });
+        if (tr->points.back().timestamp_ms < now_ms) {
+          for (auto& m : models) m->remove(*it);
+          it = tracked.erase(it);
+        } else {
+          ++it;
+        }
+      }
+      if (tracked.empty() && z.empty()) continue;  // nothing in the scene (yet, or any more)
+      for (std::size_t m = 0; m < models.size(); ++m) {
+        const auto t_update = std::chrono::steady_clock::now();
+        models[m]->update(t, z);
+        const double ms = msSince(t_update);
+        report.models[m].update_ms.add(ms);
+        if (m == runtime_index) runtime_steps.push_back(ms);
+      }
+      for (const AgentId id : present) tracked.insert(id);
+      agents_sum += static_cast<double>(tracked.size());
+      ++report.steps;
+
+      // Samples: every sample period, vehicles present now and tracked long enough, with truth
+      // reaching at least the shortest horizon.
+      if ((now_ms - t_first_ms) % sample_ms == 0) {
+        std::vector<Sample> samples;
+        if (const auto it = at_time.find(now_ms); it != at_time.end())
+          for (const auto& [ti, pi] : it->second) {
+            const Track& tr = file.vehicles[ti];
+            if (t - tr.startS() < options.min_tracked_s - kTimeEps_s) continue;
+            if (tr.endS() < t + min_h - kTimeEps_s) continue;
+            samples.push_back({&tr, ti, false});
+          }
+        if (!samples.empty()) {
+          // The interacting subset: another vehicle's true future path within the distance of
+          // this one's, over (t0, t0 + longest horizon].
+          auto futureOf = [&](std::size_t ti) {
+            const std::vector<TrajectoryPoint>& tr = truth[ti];
+            const auto b = std::lower_bound(tr.begin(), tr.end(), t - kTimeEps_s,
+                                            [](const TrajectoryPoint& p, double v) { return p.t_s < v; });
+            const auto e = std::upper_bound(tr.begin(), tr.end(), t + max_h + kTimeEps_s,
+                                            [](double v, const TrajectoryPoint& p) { return v < p.t_s; });
+            return std::span<const TrajectoryPoint>(&*tr.begin() + (b - tr.begin()), static_cast<std::size_t>(e - b));
+          };
+          for (Sample& s : samples) {
+            const auto mine = futureOf(s.track_index);
+            for (std::size_t other = 0; other < file.vehicles.size() && !s.interacting; ++other) {
+              if (other == s.track_index) continue;
+              const Track& o = file.vehicles[other];
+              if (o.endS() < t - kTimeEps_s || o.startS() > t + max_h + kTimeEps_s) continue;
+              s.interacting = pathDistance(mine, futureOf(other)) <= options.interacting_distance_m;
+            }
+          }
+          report.samples += samples.size();
+          for (const Sample& s : samples) report.interacting_samples += s.interacting ? 1 : 0;
+
+          PredictOptions popt;
+          popt.horizon_s = max_h;
+          popt.max_combinations = options.max_combinations;
+          popt.min_probability = options.min_probability;
+          for (std::size_t m = 0; m < models.size(); ++m) {
+            ModelReport& mr = report.models[m];
+            const auto t_predict = std::chrono::steady_clock::now();
+            const ScenePrediction prediction = models[m]->predict(popt);
+            mr.predict_ms.add(msSince(t_predict));
+            const auto* scene = dynamic_cast<const ScenePredictor*>(models[m].get());
+            if (scene) {
+              mr.combinations_rolled_out.add(static_cast<double>(prediction.combinations.size()));
+              mr.pruned_probability.add(prediction.pruned_probability);
+            }
+            std::vector<AgentIntention> intentions;
+            if (scene) intentions = scene->filter().intentions();
+            for (const Sample& s : samples) {
+              const AgentPrediction* pred = prediction.agent(s.track->id);
+              if (!pred)
+                throw Error("eval: model " + mr.name + " has no prediction for track " + std::to_string(s.track->id) +
+                            " at " + horizonKey(t) + " s (internal error)");
+              addSample(mr.all, *pred, truth[s.track_index], t, options.horizons_s);
+              if (s.interacting) addSample(mr.interacting, *pred, truth[s.track_index], t, options.horizons_s);
+              if (!scene) continue;
+              // Route KL against the hypotheses the vehicle actually drives through.
+              const std::vector<Route>& hyps = scene->filter().routes(s.track->id);
+              const auto future = std::span<const TrajectoryPoint>(truth[s.track_index]).subspan(
+                  static_cast<std::size_t>(futureOf(s.track_index).data() - truth[s.track_index].data()));
+              const RouteMatch match = matchTrueRoute(*map, hyps, future, match_options);
+              if (m == route_index) {
+                switch (match.status) {
+                  case RouteMatch::Status::Determined: ++report.route_determined; break;
+                  case RouteMatch::Status::Ambiguous: ++report.route_ambiguous; break;
+                  case RouteMatch::Status::Unmatched: ++report.route_unmatched; break;
+                  case RouteMatch::Status::NoHypotheses: ++report.route_no_hypotheses; break;
+                }
+                if (truth_routes && match.status != RouteMatch::Status::NoHypotheses) {
+                  if (const auto tr = truth_routes->find(s.track->id); tr != truth_routes->end()) {
+                    std::vector<std::size_t> on_truth;
+                    for (std::size_t h = 0; h < hyps.size(); ++h)
+                      if (onTrueRoute(*map, hyps[h], tr->second)) on_truth.push_back(h);
+                    ++report.sidecar_checked;
+                    if (on_truth == match.consistent) ++report.sidecar_agree;
+                  }
+                }
+              }
+              if (match.status != RouteMatch::Status::Determined) continue;
+              const auto intent = std::find_if(intentions.begin(), intentions.end(),
+                                               [&](const AgentIntention& a) { return a.id == s.track->id; });
+              if (intent == intentions.end() || intent->routes.size() != hyps.size())
+                throw Error("eval: route hypotheses of track " + std::to_string(s.track->id) + " disagree (internal error)");
+              for (std::size_t h = 0; h < hyps.size(); ++h) {
+                bool same = intent->routes[h].lanes.size() == hyps[h].lanes.size();
+                for (std::size_t k = 0; same && k < hyps[h].lanes.size(); ++k)
+                  same = intent->routes[h].lanes[k] == map->lane(hyps[h].lanes[k]).id;
+                if (!same)
+                  throw Error("eval: route " + std::to_string(h) + " of track " + std::to_string(s.track->id) +
+                              " differs between the intentions and the hypotheses (internal error)");
+              }
+              double p_true = 0.0;
+              for (std::size_t h : match.consistent) p_true += intent->routes[h].probability;
+              const double kl = -std::log(std::max(p_true, 1e-3));
+              mr.all.route_kl.add(kl);
+              if (s.interacting) mr.interacting.route_kl.add(kl);
+            }
+            if (options.interpret_csv && mr.name == interpret_model) {
+              ScenePrediction sampled = prediction;
+              sampled.agents.clear();
+              for (const Sample& s : samples)
+                if (const AgentPrediction* p = prediction.agent(s.track->id)) sampled.agents.push_back(*p);
+              InterpretCase c;
+              c.case_id = static_cast<std::int64_t>(++case_id);
+              c.frame_id_t0 = file.vehicles[samples.front().track_index].points.front().frame_id +
+                              (now_ms - file.vehicles[samples.front().track_index].points.front().timestamp_ms) /
+                                  file.frame_period_ms;
+              c.timestamp_ms_t0 = now_ms;
+              c.frame_period_s = static_cast<double>(file.frame_period_ms) / 1000.0;
+              writeInterpretCsv(*options.interpret_csv, sampled, c);
+            }
+          }
+        }
+      }
+      frames_done += static_cast<std::size_t>(std::min(step_ms, t_last_ms - now_ms + 1) / file.frame_period_ms);
+      if (options.progress) options.progress({std::min(frames_done, frames_total), frames_total, fi, files.size()});
+    }
+  }
+  if (report.samples == 0)
+    throw InputError("eval: no samples: no vehicle was tracked for " + horizonKey(options.min_tracked_s) +
+                     " s with " + horizonKey(min_h) + " s of truth after it");
+  report.models[runtime_index].update_ms_steps = runtime_steps;
+  report.ms_per_step_mean = report.models[runtime_index].update_ms.mean().value_or(0.0);
+  report.ms_per_step_p99 = percentile(runtime_steps, 0.99);
+  report.agents_per_step_mean = report.steps ? agents_sum / static_cast<double>(report.steps) : 0.0;
+  if (report.measurements > 0 && 2 * report.measurements_off_map > report.measurements)
+    report.warnings.push_back("more than half of the measurements are off the map's lanes: does the map cover the tracks?");
+  report.wall_s = msSince(wall_start) / 1000.0;
+  return report;
+}
+
+namespace {
+
+nlohmann::json meanJson(const MeanStat& m) {
+  const auto v = m.mean();
+  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
+
+nlohmann::json perHorizon(const std::vector<MeanStat>& stats, const std::vector<double>& horizons) {
+  nlohmann::json j = nlohmann::json::object();
+  for (std::size_t h = 0; h < horizons.size(); ++h) j[horizonKey(horizons[h])] = meanJson(stats[h]);
+  return j;
+}
+
+nlohmann::json metricJson(const MetricSet& m, const std::vector<double>& horizons, bool scene_model) {
+  nlohmann::json j = nlohmann::json::object();
+  j["samples"] = m.samples;
+  nlohmann::json counts = nlohmann::json::object();
+  for (std::size_t h = 0; h < horizons.size(); ++h) counts[horizonKey(horizons[h])] = m.ml_fde[h].n;
+  j["samples_at"] = counts;
+  j["ml_fde"] = perHorizon(m.ml_fde, horizons);
+  j["wrmse"] = perHorizon(m.wrmse, horizons);
+  j["min_ade6"] = perHorizon(m.min_ade6, horizons);
+  j["min_fde6"] = perHorizon(m.min_fde6, horizons);
+  // INTERPRET defines its miss thresholds for 3 s.
+  nlohmann::json mr = nlohmann::json::object();
+  for (std::size_t h = 0; h < horizons.size(); ++h)
+    if (std::abs(horizons[h] - 3.0) < kTimeEps_s) mr["3"] = meanJson(m.miss[h]);
+  j["mr"] = mr;
+  j["nll"] = perHorizon(m.nll, horizons);
+  j["route_kl"] = scene_model ? meanJson(m.route_kl) : nlohmann::json(nullptr);
+  j["route_kl_samples"] = m.route_kl.n;
+  return j;
+}
+
+std::string cell(const std::optional<double>& v, int precision = 2) {
+  if (!v) return "-";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f", precision, *v);
+  return buf;
+}
+
+}  // namespace
+
+std::string evalReportToJson(const EvalReport& r, int indent) {
+  nlohmann::json j;
+  j["models"] = nlohmann::json::object();
+  nlohmann::json per_model = nlohmann::json::object();
+  for (const ModelReport& m : r.models) {
+    const bool scene = isSceneModel(m.name);
+    j["models"][m.name] = {{"all", metricJson(m.all, r.horizons_s, scene)},
+                           {"interacting", metricJson(m.interacting, r.horizons_s, scene)}};
+    nlohmann::json t = {{"update_ms_mean", meanJson(m.update_ms)}, {"predict_ms_mean", meanJson(m.predict_ms)},
+                        {"predictions", m.predict_ms.n}};
+    if (scene) {
+      t["combinations_rolled_out_mean"] = meanJson(m.combinations_rolled_out);
+      t["pruned_probability_mean"] = meanJson(m.pruned_probability);
+    }
+    per_model[m.name] = t;
+  }
+  j["runtime"] = {{"ms_per_step_mean", r.ms_per_step_mean}, {"ms_per_step_p99", r.ms_per_step_p99},
+                  {"agents_per_step_mean", r.agents_per_step_mean}, {"steps", r.steps},
+                  {"step_s", r.step_s}, {"timed_model", r.runtime_model}, {"models", per_model}, {"wall_s", r.wall_s}};
+  j["samples"] = r.samples;
+  j["interacting_samples"] = r.interacting_samples;
+  j["route_unmatched"] = r.route_unmatched;
+  j["route_match"] = {{"determined", r.route_determined}, {"ambiguous", r.route_ambiguous},
+                      {"unmatched", r.route_unmatched}, {"no_hypotheses", r.route_no_hypotheses}};
+  if (r.sidecar_checked > 0) j["route_match"]["sidecar"] = {{"checked", r.sidecar_checked}, {"agree", r.sidecar_agree}};
+  j["horizons_s"] = r.horizons_s;
+  j["files"] = r.files;
+  j["vehicle_tracks"] = r.vehicle_tracks;
+  j["pedestrian_tracks_ignored"] = r.pedestrian_tracks;
+  j["measurements"] = r.measurements;
+  j["measurements_off_map"] = r.measurements_off_map;
+  j["off_map_fraction"] = r.measurements ? static_cast<double>(r.measurements_off_map) / static_cast<double>(r.measurements) : 0.0;
+  j["warnings"] = r.warnings;
+  return j.dump(indent);
+}
+
+std::string evalReportTable(const EvalReport& r) {
+  std::ostringstream out;
+  for (const bool interacting : {false, true}) {
+    const std::size_t n = interacting ? r.interacting_samples : r.samples;
+    out << (interacting ? "Interacting subset" : "All samples") << " (" << n << " samples)\n";
+    out << "  model        ";
+    for (double h : r.horizons_s) out << "  FDE@" << horizonKey(h) << "s";
+    for (double h : r.horizons_s) out << " RMSE@" << horizonKey(h) << "s";
+    out << "  mADE6@3s mFDE6@3s  MR@3s  NLL@3s  routeKL\n";
+    for (const ModelReport& m : r.models) {
+      const MetricSet& s = interacting ? m.interacting : m.all;
+      char name[32];
+      std::snprintf(name, sizeof name, "  %-12s", m.name.c_str());
+      out << name;
+      auto col = [&](const std::optional<double>& v, int width, int precision = 2) {
+        const std::string c = cell(v, precision);
+        out << std::string(static_cast<std::size_t>(std::max<int>(1, width - static_cast<int>(c.size()))), ' ') << c;
+      };
+      for (std::size_t h = 0; h < r.horizons_s.size(); ++h) col(s.ml_fde[h].mean(), 8);
+      for (std::size_t h = 0; h < r.horizons_s.size(); ++h) col(s.wrmse[h].mean(), 9);
+      std::optional<std::size_t> h3;
+      for (std::size_t h = 0; h < r.horizons_s.size(); ++h)
+        if (std::abs(r.horizons_s[h] - 3.0) < kTimeEps_s) h3 = h;
+      col(h3 ? s.min_ade6[*h3].mean() : std::nullopt, 10);
+      col(h3 ? s.min_fde6[*h3].mean() : std::nullopt, 9);
+      col(h3 ? s.miss[*h3].mean() : std::nullopt, 7, 3);
+      col(h3 ? s.nll[*h3].mean() : std::nullopt, 8);
+      col(isSceneModel(m.name) ? s.route_kl.mean() : std::nullopt, 9, 3);
+      out << "\n";
+    }
+    out << "\n";
+  }
+  out << "Runtime (" << r.runtime_model << " model): " << cell(r.ms_per_step_mean) << " ms per step (mean), "
+      << cell(r.ms_per_step_p99) << " ms (p99), " << cell(r.agents_per_step_mean, 1) << " agents per step, " << r.steps
+      << " steps of " << horizonKey(r.step_s) << " s\n";
+  for (const ModelReport& m : r.models)
+    out << "  " << m.name << ": update " << cell(m.update_ms.mean()) << " ms, prediction " << cell(m.predict_ms.mean())
+        << " ms" << (isSceneModel(m.name) ? " (" + cell(m.combinations_rolled_out.mean(), 1) + " combinations rolled out)" : "")
+        << "\n";
+  out << "True routes: " << r.route_determined << " determined, " << r.route_ambiguous << " ambiguous, " << r.route_unmatched
+      << " unmatched, " << r.route_no_hypotheses << " off the map";
+  if (r.sidecar_checked > 0) out << "; sidecar truth agrees on " << r.sidecar_agree << " of " << r.sidecar_checked;
+  out << "\n";
+  out << "Measurements: " << r.measurements << " (" << r.measurements_off_map << " off the map's lanes); " << r.vehicle_tracks
+      << " vehicle tracks, " << r.pedestrian_tracks << " pedestrian/bicycle tracks ignored; wall time " << cell(r.wall_s, 1)
+      << " s\n";
+  return out.str();
+}
+
+}  // namespace interplay

@@ -1,0 +1,183 @@
+#include "eval_command.hpp"
+
+#include "cli_common.hpp"
+#include "interplay/config.hpp"
+#include "interplay/error.hpp"
+#include "interplay/evaluation.hpp"
+#include "interplay/map_io.hpp"
+#include "interplay/tracks.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+namespace interplay::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// The dataset's own layout: ROOT/maps/NAME.osm and ROOT/recorded_trackfiles/NAME/vehicle_tracks_*.csv
+// (also accepted: a maps/ subfolder such as maps/original/, and tracks/NAME/ for track files).
+std::pair<std::string, std::vector<std::string>> findDataset(const EvalCommand& cmd) {
+  const fs::path root(cmd.dataset);
+  if (!fs::is_directory(root)) throw InputError("--dataset " + cmd.dataset + ": not a folder");
+  if (cmd.scenario.empty()) throw InputError("--dataset needs --scenario NAME (e.g. DR_USA_Intersection_EP0)");
+  fs::path map = root / "maps" / (cmd.scenario + ".osm");
+  if (!fs::exists(map) && fs::is_directory(root / "maps")) {
+    std::vector<fs::path> found;
+    for (const auto& sub : fs::directory_iterator(root / "maps"))
+      if (sub.is_directory() && fs::exists(sub.path() / (cmd.scenario + ".osm"))) found.push_back(sub.path() / (cmd.scenario + ".osm"));
+    std::sort(found.begin(), found.end());
+    if (!found.empty()) map = found.front();
+  }
+  if (!fs::exists(map)) throw InputError("--dataset: no map " + (root / "maps" / (cmd.scenario + ".osm")).string());
+  fs::path dir = root / "recorded_trackfiles" / cmd.scenario;
+  if (!fs::is_directory(dir)) dir = root / "tracks" / cmd.scenario;
+  if (!fs::is_directory(dir))
+    throw InputError("--dataset: no track folder " + (root / "recorded_trackfiles" / cmd.scenario).string());
+  std::vector<std::string> tracks;
+  if (!cmd.files.empty()) {
+    for (const std::string& f : cmd.files) {
+      const fs::path p = dir / ("vehicle_tracks_" + f + ".csv");
+      if (!fs::exists(p)) throw InputError("--files " + f + ": no " + p.string());
+      tracks.push_back(p.string());
+    }
+  } else {
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind("vehicle_tracks_", 0) == 0 && e.path().extension() == ".csv") tracks.push_back(e.path().string());
+    }
+    std::sort(tracks.begin(), tracks.end());
+    if (tracks.empty()) throw InputError("--dataset: no vehicle_tracks_*.csv in " + dir.string());
+  }
+  return {map.string(), tracks};
+}
+
+// Pedestrian files beside the vehicle files (pedestrian_tracks_NNN.csv), counted, not used.
+std::size_t countPedestrianFile(const std::string& vehicle_csv) {
+  const fs::path p(vehicle_csv);
+  std::string name = p.filename().string();
+  if (name.rfind("vehicle_tracks_", 0) != 0) return 0;
+  const fs::path ped = p.parent_path() / ("pedestrian_tracks_" + name.substr(15));
+  if (!fs::exists(ped)) return 0;
+  return readTrackCsv(ped.string()).pedestrian_tracks;
+}
+
+}  // namespace
+
+CLI::App* addEvalCommand(CLI::App& app, EvalCommand& cmd) {
+  CLI::App* eval = app.add_subcommand(
+      "eval",
+      "Evaluate the models on recorded INTERACTION tracks: replay every frame at the filter step, predict every 1 s\n"
+      "for every vehicle tracked >= 1 s, and compare with what it did (ML-FDE, weighted RMSE, minADE/minFDE@6,\n"
+      "INTERPRET miss rate, NLL, route KL against the route actually driven), on all samples and on the interacting\n"
+      "subset. Give --map and --tracks, or --dataset and --scenario. See docs/eval.md.");
+  eval->add_option("--map", cmd.map, "Lanelet2 OSM map (or .json / builtin:NAME)");
+  eval->add_option("--origin", cmd.origin, "LAT,LON origin of the UTM projection (default 0,0, the INTERACTION convention)");
+  eval->add_option("--tracks", cmd.tracks, "Track CSV (repeatable); each file is replayed on its own")->take_all();
+  eval->add_option("--dataset", cmd.dataset, "Dataset root with maps/NAME.osm and recorded_trackfiles/NAME/");
+  eval->add_option("--scenario", cmd.scenario, "Scenario NAME in the dataset, e.g. DR_USA_Intersection_EP0");
+  eval->add_option("--files", cmd.files, "With --dataset: which files, e.g. 000,001 (default all)")->delimiter(',');
+  eval->add_option("--models", cmd.models, "Comma-separated models (default interactive,map-based,ctrv,cv)")->delimiter(',');
+  eval->add_option("--horizons", cmd.horizons, "Comma-separated horizons in s (default 1,2,3,5)")->delimiter(',');
+  eval->add_option("--preset", cmd.preset,
+                   "Filter preset (default 'interaction', tuned on EP0 vehicle_tracks_000; see docs/config.md)");
+  eval->add_option("--config", cmd.config, "Filter configuration JSON (overrides --preset)");
+  eval->add_option("--particles", cmd.particles, "Particles N (default: the configuration's)")->check(CLI::PositiveNumber);
+  eval->add_option("--threads", cmd.threads, "Worker threads (default: the configuration's; 0 = all cores)")->check(CLI::NonNegativeNumber);
+  eval->add_option("--seed", cmd.seed, "Filter seed (default: the configuration's)")->each([&](const std::string&) { cmd.seed_given = true; });
+  eval->add_option("--max-combinations", cmd.max_combinations,
+                   "Rollouts per prediction of the scene models, most probable first (default 64; 0 = all)");
+  eval->add_option("--duration", cmd.max_seconds, "Evaluate only the first S seconds of every file (default: all)")
+      ->check(CLI::NonNegativeNumber);
+  eval->add_option("--json", cmd.json, "Write the report as one JSON object to this file");
+  eval->add_option("--predictions", cmd.predictions,
+                   "Write the first model's predictions in the INTERPRET submission CSV layout to this file");
+  eval->add_flag("--force", cmd.force, "Overwrite the --json and --predictions files if they exist");
+  eval->add_flag("!--no-progress", cmd.progress, "No progress bar on stderr");
+  return eval;
+}
+
+int runEval(const EvalCommand& cmd) {
+  std::string map_path = cmd.map;
+  std::vector<std::string> track_paths = cmd.tracks;
+  if (!cmd.dataset.empty()) {
+    if (!cmd.map.empty() || !cmd.tracks.empty()) throw InputError("--dataset replaces --map and --tracks; give one or the other");
+    std::tie(map_path, track_paths) = findDataset(cmd);
+  } else {
+    if (cmd.map.empty() || cmd.tracks.empty()) throw InputError("eval needs --map and --tracks, or --dataset and --scenario");
+    if (!cmd.files.empty() || !cmd.scenario.empty()) throw InputError("--scenario and --files need --dataset");
+  }
+  for (const std::string& out : {cmd.json, cmd.predictions})
+    if (!out.empty() && !cmd.force && fs::exists(out))
+      throw InputError(out + ": exists; not overwritten (pass --force to replace it)");
+
+  EvalOptions options;
+  options.filter = cmd.config.empty() ? preset(cmd.preset.empty() ? "interaction" : cmd.preset) : loadFilterConfig(cmd.config);
+  if (!cmd.config.empty() && !cmd.preset.empty()) throw InputError("give --preset or --config, not both");
+  if (cmd.particles > 0) options.filter.particles = cmd.particles;
+  if (cmd.threads >= 0) options.filter.threads = static_cast<unsigned>(cmd.threads);
+  if (cmd.seed_given) options.filter.seed = cmd.seed;
+  validate(options.filter);
+  options.models = cmd.models;
+  options.horizons_s = cmd.horizons;
+  options.max_combinations = cmd.max_combinations;
+
+  MapLoadOptions map_options;
+  if (!cmd.origin.empty()) std::tie(map_options.origin_lat_deg, map_options.origin_lon_deg) = parseOrigin(cmd.origin);
+  auto map = std::make_shared<const Map>(loadMap(map_path, map_options));
+  std::vector<TrackFile> files;
+  std::size_t pedestrians = 0;
+  for (const std::string& p : track_paths) {
+    TrackFile f = readTrackCsv(p);
+    if (cmd.max_seconds > 0.0) f = sliceTracks(f, cmd.max_seconds);
+    pedestrians += countPedestrianFile(p);
+    const fs::path sidecar = fs::path(p).replace_extension(".json");
+    std::map<AgentId, std::vector<LaneId>> truth;
+    if (fs::exists(sidecar)) {
+      truth = readSidecarRoutes(sidecar.string());
+      std::cerr << "true routes from " << sidecar.string() << "\n";
+    }
+    options.true_routes.push_back(std::move(truth));
+    files.push_back(std::move(f));
+  }
+  std::ostringstream interpret;
+  if (!cmd.predictions.empty()) options.interpret_csv = &interpret;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last = t0 - std::chrono::seconds(1);
+  if (cmd.progress)
+    options.progress = [&](const EvalProgress& p) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last < std::chrono::milliseconds(200) && p.frames_done < p.frames_total) return;
+      last = now;
+      const double elapsed = std::chrono::duration<double>(now - t0).count();
+      const double fps = elapsed > 0 ? static_cast<double>(p.frames_done) / elapsed : 0.0;
+      char what[96];
+      std::snprintf(what, sizeof what, "file %zu/%zu, %zu/%zu frames, %.0f frames/s", p.file + 1, p.files, p.frames_done,
+                    p.frames_total, fps);
+      progressBar(what, p.frames_total ? static_cast<double>(p.frames_done) / static_cast<double>(p.frames_total) : 1.0, t0);
+    };
+  EvalReport report = evaluate(map, files, options);
+  report.pedestrian_tracks += pedestrians;
+  std::cout << "interplay eval: " << map_path << ", " << files.size() << " track file(s), preset '" << options.filter.preset
+            << "', N = " << options.filter.particles << ", step " << options.filter.action.dt_s << " s\n\n"
+            << evalReportTable(report);
+  for (const std::string& w : report.warnings) std::cerr << "warning: " << w << "\n";
+  if (!cmd.json.empty()) {
+    writeFileOnce(cmd.json, evalReportToJson(report) + "\n", true);
+    std::cout << "wrote " << cmd.json << "\n";
+  }
+  if (!cmd.predictions.empty()) {
+    writeFileOnce(cmd.predictions, interpret.str(), true);
+    std::cout << "wrote " << cmd.predictions << "\n";
+  }
+  return 0;
+}
+
+}  // namespace interplay::cli
