@@ -5,6 +5,7 @@ add_library(interplay_kernels
   src/weight.cpp
   src/propagate.cpp
   src/rollout.cpp
+  src/scene_tables.cpp
 )
 add_library(interplay::kernels ALIAS interplay_kernels)
 target_include_directories(interplay_kernels PUBLIC

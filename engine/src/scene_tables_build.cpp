@@ -105,6 +105,7 @@ kernels::SceneTables buildSceneTables(const Map& map, const std::vector<SlotRout
       }
     }
   }
+  kernels::finalizeSceneTables(t, params);
   return t;
 }
 

@@ -37,7 +37,10 @@ double idmAcceleration(double v, double v_lim, double gap_m, double v_lead, cons
   const double speed = nonNegative(v);
   const double limit = v_lim > kMinSpeedLimit_mps ? v_lim : kMinSpeedLimit_mps;
   // speed / inf = 0, so an unlimited road needs no special case.
-  const double free_term = std::min(std::pow(speed / limit, p.idm_delta), kMaxIdmTerm);
+  const double ratio_v = speed / limit;
+  // delta = 4 (the paper's value) without the slow std::pow.
+  const double free_power = p.idm_delta == 4.0 ? (ratio_v * ratio_v) * (ratio_v * ratio_v) : std::pow(ratio_v, p.idm_delta);
+  const double free_term = std::min(free_power, kMaxIdmTerm);
 
   double interaction_term = 0.0;
   if (!(std::isinf(gap_m) && gap_m > 0.0)) {

@@ -13,10 +13,7 @@ namespace interplay::kernels {
 
 namespace {
 
-double wrap(double a) {
-  a = std::remainder(a, 2.0 * std::numbers::pi);
-  return a <= -std::numbers::pi ? a + 2.0 * std::numbers::pi : a;
-}
+
 
 std::size_t segmentAt(const std::vector<double>& ps, double s) {
   const auto it = std::upper_bound(ps.begin(), ps.end(), s);
@@ -28,6 +25,23 @@ double speedLimitAt(const RouteProfile& r, double s) {
   const auto it = std::upper_bound(r.limit_s.begin(), r.limit_s.end(), s);
   const auto i = static_cast<std::size_t>(it - r.limit_s.begin());
   return r.limit_v[i == 0 ? 0 : i - 1];
+}
+
+double wrap(double a) {
+  // Fast path: std::remainder is slow and returns its argument unchanged inside (-pi, pi).
+  if (a > -std::numbers::pi && a < std::numbers::pi) return a;
+  a = std::remainder(a, 2.0 * std::numbers::pi);
+  return a <= -std::numbers::pi ? a + 2.0 * std::numbers::pi : a;
+}
+
+// Position only (no heading, so no atan2) at arc length s: the pure-pursuit target.
+void profilePositionAt(const RouteProfile& r, double s, double& x, double& y) {
+  const double sc = std::clamp(s, 0.0, r.ps.back());
+  const std::size_t i = segmentAt(r.ps, sc);
+  const double len = r.ps[i + 1] - r.ps[i];
+  const double t = len > 0.0 ? (sc - r.ps[i]) / len : 0.0;
+  x = r.px[i] + t * (r.px[i + 1] - r.px[i]);
+  y = r.py[i] + t * (r.py[i + 1] - r.py[i]);
 }
 
 constexpr std::size_t kGrain = 64;
@@ -83,9 +97,7 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
     if (r.limit_s[m] > front && r.limit_v[m] < v_lim)
       b.speed_limit = std::min(b.speed_limit, reachSpeedAtDistance(v, r.limit_v[m], r.limit_s[m] - front, ap));
 
-  for (std::size_t m = static_cast<std::size_t>(std::lower_bound(r.curve_s.begin(), r.curve_s.end(), s) - r.curve_s.begin());
-       m < r.curve_s.size(); ++m)
-    b.curvature = std::min(b.curvature, reachSpeedAtDistance(v, r.curve_v[m], r.curve_s[m] - s, ap));
+  b.curvature = curvatureBound(r, v, s, ap);
 
   // A stop line binds until the vehicle has come slowly to within stopped_distance of it (memoryless:
   // IDM towards a standing obstacle settles about d_d before it, inside that distance).
@@ -97,7 +109,14 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
   if (ap.interactions) {
     double lead_gap = kInf, lead_v = 0.0;
     const ManeuverBits bits = in.maneuver[idx];
-    for (std::size_t j = 0; j < tables.agents; ++j) {
+    // Only related agents (a conflict or a shared part with one of their hypotheses) can bound this
+    // one; the lists come from the tables, ascending, so the result equals the scan over all agents.
+    const std::size_t q = tables.route_begin[i] + k;
+    const bool listed = tables.related_begin.size() == tables.routes.size() + 1;
+    const std::size_t count = listed ? tables.related_begin[q + 1] - tables.related_begin[q] : tables.agents;
+    const std::uint8_t* list = listed ? tables.related.data() + tables.related_begin[q] : nullptr;
+    for (std::size_t e = 0; e < count; ++e) {
+      const std::size_t j = listed ? list[e] : e;
       if (j == i || !tables.active[j]) continue;
       const std::size_t jdx = in.at(j, n);
       const std::uint16_t kj = in.route[jdx];
@@ -150,9 +169,10 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
 
   // Lane keeping: pure pursuit towards a point ahead on the route centreline.
   const double lookahead = std::max(ap.lookahead_min_m, v * ap.lookahead_time_s);
-  const ProfilePoint target = profilePointAt(r, s + lookahead);
-  const double dx = target.x - in.x[idx], dy = target.y - in.y[idx];
-  const double dist = std::hypot(dx, dy);
+  double tx = 0.0, ty = 0.0;
+  profilePositionAt(r, s + lookahead, tx, ty);
+  const double dx = tx - in.x[idx], dy = ty - in.y[idx];
+  const double dist = std::sqrt(dx * dx + dy * dy);
   if (dist > 1e-6) {
     const double alpha = wrap(std::atan2(dy, dx) - in.theta[idx]);
     const double curvature = 2.0 * std::sin(alpha) / dist;
@@ -201,7 +221,8 @@ void propagate(const ParticleStore& in, ParticleStore& out, const SceneTables& t
         if (k != ParticleStore::kNoRoute) {
           const RouteProfile& r = tables.route(i, k);
           const double s = in.route_s[idx];
-          const double moved_m = std::hypot(nx - in.x[idx], ny - in.y[idx]);
+          const double mx = nx - in.x[idx], my = ny - in.y[idx];
+          const double moved_m = std::sqrt(mx * mx + my * my);
           out.route_s[idx] = profileProject(r, nx, ny, s - moved_m - 2.0, s + moved_m + 2.0);
         } else {
           out.route_s[idx] = 0.0;

@@ -45,7 +45,8 @@ RolloutResult rollout(const ParticleStore& start, ParticleStore& scratch, const 
       if (cur.route[q] != ParticleStore::kNoRoute) {
         const RouteProfile& r = tables.route(i, cur.route[q]);
         const double s = cur.route_s[q];
-        const double moved = std::hypot(next.x - cur.x[q], next.y - cur.y[q]);
+        const double mx = next.x - cur.x[q], my = next.y - cur.y[q];
+        const double moved = std::sqrt(mx * mx + my * my);
         const double s_new = profileProject(r, next.x, next.y, s - moved - 2.0, s + moved + 2.0);
         scratch.route_s[q] = s_new;
         if (s_new >= r.length - 1e-6 && plan == nullptr) {

@@ -4,6 +4,7 @@
 // and pair of their routes, the conflict areas and the shared (follow) parts. Built by the engine
 // once per step when route sets change; the kernel only looks things up.
 
+#include "interplay/kernels/action_model.hpp"
 #include "interplay/kernels/particle_store.hpp"
 
 #include <cstddef>
@@ -19,6 +20,14 @@ struct RouteProfile {
   std::vector<double> limit_s, limit_v;  ///< speed limit limit_v[k] from limit_s[k] on (limit_s[0] = -inf)
   std::vector<double> stop_s;            ///< lines with a mandatory stop (stop sign, all-way stop)
   double length = 0.0;
+
+  // Precomputed by finalizeSceneTables, so that the foresighted curvature bound costs O(log) per
+  // particle instead of a scan over every curvature point ahead. Beyond the first step, eq. 5 is
+  // increasing in its discriminant, whose point-dependent part is -8 b_d s_m + 4 v_m^2: the binding
+  // point ahead is the suffix minimum of that key, independent of the particle's speed.
+  std::vector<std::uint32_t> curve_best;  ///< curve_best[m]: argmin of the key over [m, end)
+  double curve_v_max = 0.0;               ///< largest curve_v (bounds the first-step window)
+  double curve_brake = 0.0;               ///< the b_d the keys were computed with (0: none)
 };
 
 /// A conflict area seen from the agent ("own") against another agent ("other").
@@ -55,12 +64,31 @@ struct SceneTables {
   std::vector<PairSlice> pairs;
   std::vector<ConflictEntry> conflicts;
   std::vector<FollowEntry> follows;
+  /// Related agents, built once per step by finalizeSceneTables: for route hypothesis q (index into
+  /// `routes`), related[related_begin[q] .. related_begin[q + 1]) are the agent slots j != i (in
+  /// ascending order) with a conflict area or a shared part with at least one of j's hypotheses.
+  /// Only those can bound the agent, so a particle costs O(related) instead of O(K). Empty: every
+  /// active agent is scanned (the brute-force path, kept for tests).
+  std::vector<std::uint32_t> related_begin;
+  std::vector<std::uint8_t> related;
 
   const RouteProfile& route(std::size_t agent, std::size_t k) const { return routes[route_begin[agent] + k]; }
   const PairSlice& pair(std::size_t i, std::size_t ki, std::size_t j, std::size_t kj) const {
     return pairs[pair_begin[i * agents + j] + ki * route_count[j] + kj];
   }
 };
+
+/// Builds the derived lookup structures: the related-agents lists and the curvature suffix minima of
+/// every route profile (for the given b_d). Call after the routes, pairs, conflicts and follows.
+void finalizeSceneTables(SceneTables& tables, const ActionParams& params);
+
+/// Agent slots related to hypothesis k of agent i by a brute-force scan of every other agent's
+/// pair slices (the reference of the related-agents lists).
+std::vector<std::uint8_t> relatedAgentsBruteForce(const SceneTables& tables, std::size_t i, std::size_t k);
+
+/// The foresighted curvature bound (eq. 5 minimised over every curvature point at or ahead of s).
+/// Uses the precomputed suffix minima when present and valid for `params`, else scans.
+double curvatureBound(const RouteProfile& r, double v, double s, const ActionParams& params);
 
 /// Point at arc length s on a route profile (clamped; linear extrapolation is not done).
 struct ProfilePoint {
