@@ -45,8 +45,14 @@ struct PaperFilter {
   }
 };
 
+std::size_t activeAgents(const PaperFilter& pf) {
+  std::size_t k = 0;
+  for (std::uint8_t a : pf.filter.tables().active) k += a;
+  return k;
+}
+
 void setCounters(benchmark::State& state, const PaperFilter& pf) {
-  const double updates = static_cast<double>(pf.filter.particles().agents() * pf.filter.particles().particles());
+  const double updates = static_cast<double>(activeAgents(pf) * pf.filter.particles().particles());
   state.counters["agent_particle_updates_per_s"] =
       benchmark::Counter(updates * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["bytes_per_particle"] = static_cast<double>(pf.filter.particles().bytesPerParticle());
@@ -56,7 +62,7 @@ void setCounters(benchmark::State& state, const PaperFilter& pf) {
 }
 
 void BM_Propagate(benchmark::State& state) {
-  PaperFilter pf(static_cast<unsigned>(state.range(0)));
+  PaperFilter pf(static_cast<unsigned>(state.range(0)), static_cast<std::size_t>(state.range(1)));
   kernels::ParticleStore out = pf.filter.particles();
   kernels::PropagateParams p;
   p.action = pf.filter.config().action;
@@ -64,7 +70,12 @@ void BM_Propagate(benchmark::State& state) {
   for (auto _ : state) arena.execute([&] { kernels::propagate(pf.filter.particles(), out, pf.filter.tables(), p); });
   setCounters(state, pf);
 }
-BENCHMARK(BM_Propagate)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+// Arguments: threads, particles.
+BENCHMARK(BM_Propagate)
+    ->ArgsProduct({{1, 2}, {1000, 10000, 100000}})
+    ->ArgNames({"threads", "N"})
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
 void BM_Weight(benchmark::State& state) {
   PaperFilter pf(static_cast<unsigned>(state.range(0)));

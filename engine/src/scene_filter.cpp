@@ -50,6 +50,7 @@ struct AgentTrack {
   std::vector<LaneIndex> search_lanes;  // lanes the last route search started from
   std::vector<ManeuverBits> relevant;  // per route: agent slots it negotiates a passing order with
   ManeuverBits relevant_any = 0;
+  std::uint64_t routes_version = 0;    // changes whenever `routes` does (tables are rebuilt then)
 };
 
 std::string idText(AgentId id) { return "agent " + std::to_string(id); }
@@ -64,6 +65,8 @@ struct SceneFilter::Impl {
   kernels::SceneTables tables;
   std::vector<AgentTrack> agents;  // in order of first appearance
   std::vector<std::vector<Route>> extended;  // per slot: the route hypotheses extended for the tables
+  std::vector<double> tables_key;            // what the tables were built from (see rebuildTables)
+  std::uint64_t next_routes_version = 1;
   std::vector<std::uint8_t> slot_used;
   bool initialised = false;
   double t_last = 0.0;
@@ -213,6 +216,7 @@ struct SceneFilter::Impl {
     }
     diag.route_resets += resets;
     a.routes = std::move(merged);
+    a.routes_version = next_routes_version++;
     a.on_map = !a.routes.empty();
   }
 
@@ -220,7 +224,17 @@ struct SceneFilter::Impl {
   // The action model looks further ahead than the route hypotheses (l_H): conflicts with an agent
   // still far from the junction matter while another waits for it. Each hypothesis is extended by
   // its straightest continuation to kLookahead_m ahead; arc lengths are unchanged.
+  //
+  // The tables (route profiles, pair relations, related-agents lists) only depend on the agents'
+  // slots, route sets, sizes and whether they are initialised; when none of these changed since
+  // the last build, the build is skipped (most steps: route sets change only at new lanes).
   void rebuildTables() {
+    std::vector<double> key{static_cast<double>(slot_used.size())};
+    for (const AgentTrack& a : agents)
+      key.insert(key.end(), {static_cast<double>(a.slot), static_cast<double>(a.routes_version),
+                             a.initialised ? 1.0 : 0.0, a.z.length_m});
+    if (key == tables_key && tables.agents == slot_used.size()) return;
+    tables_key = std::move(key);
     std::vector<detail::SlotRoutes> slots(slot_used.size());
     extended.assign(slot_used.size(), {});
     for (const AgentTrack& a : agents) {
@@ -400,6 +414,7 @@ struct SceneFilter::Impl {
         fresh.routes = searchFor(m, matches);
         for (const Route& r : fresh.routes) fresh.search_lanes.push_back(r.lanes.front());
         fresh.on_map = !fresh.routes.empty();
+        fresh.routes_version = next_routes_version++;
         agents.push_back(std::move(fresh));
         continue;
       }

@@ -69,6 +69,36 @@ kernels::SceneTables buildSceneTables(const Map& map, const std::vector<SlotRout
     t.route_count[i] = static_cast<std::uint16_t>(slots[i].routes->size());
     for (const Route& r : *slots[i].routes) t.routes.push_back(makeRouteProfile(map, r, params));
   }
+  // Quick rejection: two routes can only relate (identical, merging, diverging or crossing parts)
+  // when one drives a lane of the other or a lane overlapping one of the other's lanes. Most route
+  // pairs of a large scene do not, and skip relateRoutes.
+  std::vector<std::vector<LaneIndex>> lanes_of, touch_of;
+  for (std::size_t i = 0; i < K; ++i) {
+    if (slots[i].routes == nullptr) continue;
+    for (const Route& r : *slots[i].routes) {
+      std::vector<LaneIndex> lanes = r.lanes, touch = r.lanes;
+      for (LaneIndex l : r.lanes)
+        for (std::uint32_t idx : map.overlapsOf(l)) {
+          const LaneOverlap& ov = map.overlaps()[idx];
+          touch.push_back(ov.a == l ? ov.b : ov.a);
+        }
+      std::sort(lanes.begin(), lanes.end());
+      std::sort(touch.begin(), touch.end());
+      lanes_of.push_back(std::move(lanes));
+      touch_of.push_back(std::move(touch));
+    }
+  }
+  auto mayRelate = [&](std::size_t qa, std::size_t qb) {
+    const auto& a = touch_of[qa];
+    const auto& b = lanes_of[qb];
+    std::size_t x = 0, y = 0;
+    while (x < a.size() && y < b.size()) {
+      if (a[x] == b[y]) return true;
+      if (a[x] < b[y]) ++x;
+      else ++y;
+    }
+    return false;
+  };
   t.pair_begin.assign(K * K, 0);
   for (std::size_t i = 0; i < K; ++i) {
     for (std::size_t j = 0; j < K; ++j) {
@@ -76,10 +106,18 @@ kernels::SceneTables buildSceneTables(const Map& map, const std::vector<SlotRout
       if (i == j || t.route_count[i] == 0 || t.route_count[j] == 0) continue;
       const auto& ri = *slots[i].routes;
       const auto& rj = *slots[j].routes;
-      for (const Route& a : ri) {
-        for (const Route& b : rj) {
-          const RouteRelation rel = relateRoutes(map, a, b);
+      for (std::size_t ka = 0; ka < ri.size(); ++ka) {
+        const Route& a = ri[ka];
+        for (std::size_t kb = 0; kb < rj.size(); ++kb) {
+          const Route& b = rj[kb];
           kernels::PairSlice slice;
+          slice.conflict_begin = static_cast<std::uint32_t>(t.conflicts.size());
+          slice.follow_begin = static_cast<std::uint32_t>(t.follows.size());
+          if (!mayRelate(t.route_begin[i] + ka, t.route_begin[j] + kb)) {
+            t.pairs.push_back(slice);
+            continue;
+          }
+          const RouteRelation rel = relateRoutes(map, a, b);
           slice.conflict_begin = static_cast<std::uint32_t>(t.conflicts.size());
           for (const ConflictArea& c : rel.conflicts) {
             kernels::ConflictEntry e;
