@@ -23,6 +23,8 @@ add_executable(interplay_tests
   test_paper_scenes.cpp
   test_metrics.cpp
   test_baselines.cpp
+  test_related_agents.cpp
+  test_scaling.cpp
   reference_propagate.cpp
   test_support.cpp
 )
@@ -38,3 +40,5 @@ gtest_discover_tests(interplay_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME cli.map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:interplay>)
 # The plotting script of `interplay reproduce` (skips when /usr/bin/python3 has no matplotlib).
 add_test(NAME plot.reproduce COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_reproduce.sh)
+# The scaling driver end to end on a tiny grid (JSON, CSV, plot when matplotlib is there).
+add_test(NAME cli.scale COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_scale_cli.sh $<TARGET_FILE:interplay>)

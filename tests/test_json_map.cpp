@@ -487,12 +487,12 @@ TEST(JsonMap, DocumentedExampleLoads) {
           << lane.id << " -> " << map.lane(next).id;
 }
 
-TEST(BuiltinMaps, NamesListTheThreeMapsWithIntersectionFirst) {
+TEST(BuiltinMaps, NamesListTheFourMapsWithIntersectionFirst) {
   const std::vector<std::string> names = builtinMapNames();
-  ASSERT_EQ(names.size(), 3u);
+  ASSERT_EQ(names.size(), 4u);
   EXPECT_EQ(names.front(), "intersection4");
   EXPECT_EQ(std::set<std::string>(names.begin(), names.end()),
-            (std::set<std::string>{"intersection4", "tjunction", "roundabout"}));
+            (std::set<std::string>{"intersection4", "tjunction", "roundabout", "grid"}));
 }
 
 TEST(BuiltinMaps, UnknownNameThrowsInputErrorListingTheNames) {

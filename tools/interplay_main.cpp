@@ -6,6 +6,7 @@
 #include "interplay/map_io.hpp"
 #include "interplay/map_report.hpp"
 #include "interplay/svg.hpp"
+#include "scale_command.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -254,6 +255,8 @@ int main(int argc, char** argv) {
   demo->add_option("--seed", demo_cmd.seed, "Scene and filter seed (default 1)");
   demo->add_flag("--force", demo_cmd.force, "Overwrite the files in a given --out folder");
 
+  const auto scale = interplay::cli::addScaleCommand(app);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -263,6 +266,7 @@ int main(int argc, char** argv) {
     if (*map) return runMap(map_cmd);
     if (*rep) return runReproduce(rep_cmd);
     if (*demo) return runDemo(demo_cmd);
+    if (const int rc = scale(); rc >= 0) return rc;
   } catch (const interplay::Error& e) {
     std::cerr << "interplay: " << e.what() << "\n";
     return 1;
