@@ -8,6 +8,7 @@
 #include "interplay/map_io.hpp"
 #include "interplay/map_report.hpp"
 #include "interplay/svg.hpp"
+#include "scale_command.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -233,6 +234,7 @@ int main(int argc, char** argv) {
 
   interplay::cli::EvalCommand eval_cmd;
   CLI::App* eval = interplay::cli::addEvalCommand(app, eval_cmd);
+  const auto scale = interplay::cli::addScaleCommand(app);
 
   try {
     app.parse(argc, argv);
@@ -244,6 +246,7 @@ int main(int argc, char** argv) {
     if (*rep) return runReproduce(rep_cmd);
     if (*demo) return runDemo(demo_cmd);
     if (*eval) return interplay::cli::runEval(eval_cmd);
+    if (const int rc = scale(); rc >= 0) return rc;
   } catch (const interplay::Error& e) {
     std::cerr << "interplay: " << e.what() << "\n";
     return 1;
