@@ -4,6 +4,7 @@
 // immutable; lanes are addressed by dense LaneIndex, and carry their source id (OSM lanelet id).
 
 #include "interplay/geometry.hpp"
+#include "interplay/types.hpp"
 
 #include <cstdint>
 #include <limits>
@@ -15,7 +16,6 @@
 
 namespace interplay {
 
-using LaneId = std::int64_t;      ///< id in the source file (OSM lanelet id, JSON lane id)
 using LaneIndex = std::uint32_t;  ///< dense index into Map::lanes()
 inline constexpr LaneIndex kNoLane = std::numeric_limits<LaneIndex>::max();
 

@@ -8,6 +8,7 @@
 #include "interplay/kernels/scene_tables.hpp"
 #include "interplay/map.hpp"
 #include "interplay/routes.hpp"
+#include "interplay/types.hpp"
 
 #include <cstdint>
 #include <memory>
@@ -17,57 +18,9 @@
 
 namespace interplay {
 
-using AgentId = std::int64_t;
-
-/// One measured agent at one time: centre position (m, map frame), heading (rad, CCW from +x),
-/// speed (m/s, >= 0), box size (m).
-struct Measurement {
-  AgentId id = 0;
-  double x = 0.0, y = 0.0, theta = 0.0, v = 0.0;
-  double length_m = 4.5, width_m = 1.8;
-};
-
 /// Checks one update's measurements: finite values, speed >= 0, positive size, unique ids. Throws
 /// InputError starting with `context` and naming the agent id and the time.
 void checkMeasurements(std::span<const Measurement> measurements, double t_s, const std::string& context);
-
-/// One route hypothesis of an agent with its probability.
-struct RouteBelief {
-  std::vector<LaneId> lanes;
-  double probability = 0.0;
-};
-
-/// One passing order: the agent passes the other's conflict areas before (true) or after it.
-struct PassingOrder {
-  AgentId other = 0;
-  bool before = false;
-};
-
-/// One maneuver hypothesis (a set of passing orders; empty = no conflict to negotiate).
-struct ManeuverBelief {
-  std::vector<PassingOrder> orders;
-  double probability = 0.0;
-};
-
-/// An agent's marginal intentions.
-struct AgentIntention {
-  AgentId id = 0;
-  bool on_map = true;                     ///< false: no lane matched; no route hypotheses
-  std::vector<RouteBelief> routes;        ///< P(route), sums to 1 when on the map
-  std::vector<ManeuverBelief> maneuvers;  ///< P(maneuver), sums to 1
-  double mean_x = 0.0, mean_y = 0.0, mean_theta = 0.0, mean_v = 0.0;  ///< weighted mean state
-};
-
-/// One joint combination (R, M) present in the particle set and its probability (eq. 1).
-struct Combination {
-  struct Part {
-    AgentId agent = 0;
-    int route = -1;  ///< index into that agent's AgentIntention::routes, -1 when off the map
-    std::vector<PassingOrder> orders;
-  };
-  std::vector<Part> parts;  ///< one per agent, in agent order of intentions()
-  double probability = 0.0;
-};
 
 /// The weighted mean state of the particles of one combination (R, M), per agent: where the
 /// rollout of that combination starts, and the spread it starts with.
@@ -84,21 +37,6 @@ struct CombinationState {
     double var_v_m2ps2 = 0.0;
   };
   std::vector<Agent> agents;  ///< in agent order of intentions()
-};
-
-/// What the last update did.
-struct FilterDiagnostics {
-  std::uint64_t step = 0;
-  double time_s = 0.0;
-  std::size_t agents = 0;
-  std::size_t particles = 0;
-  double ess = 0.0;                       ///< effective sample size before resampling
-  std::size_t reinjected = 0;             ///< particles replaced by samples from the measurement
-  std::size_t agent_reinitialisations = 0;///< agents whose particles were re-drawn (cumulative)
-  std::size_t weight_collapses = 0;       ///< steps whose total weight was zero (cumulative)
-  std::size_t route_resets = 0;           ///< particles whose route had no successor (cumulative)
-  double ms_hypotheses = 0.0, ms_propagate = 0.0, ms_weight = 0.0, ms_resample = 0.0, ms_total = 0.0;
-  std::vector<std::string> notes;         ///< recoveries of this step, in words
 };
 
 /// The filter. Not thread-safe: one caller thread per instance; it runs its parallel work on

@@ -1,0 +1,142 @@
+#pragma once
+// The plain value types of interplay's public API: measurements in, intentions, predictions and
+// diagnostics out. Standard library only, so that embedding code (engine.hpp, the C ABI, the
+// Python module) sees no Eigen, TBB or kernel header.
+//
+// Units and frames, everywhere: positions in metres in the map's frame (the frame of the map
+// file: local_x/local_y, or UTM around the load origin for lat/lon maps; INTERACTION tracks agree
+// with their maps at origin (0, 0)), headings in radians counter-clockwise from +x, speeds in m/s,
+// times in seconds on the caller's clock.
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace interplay {
+
+using LaneId = std::int64_t;   ///< id in the source file (OSM lanelet id, JSON lane id)
+using AgentId = std::int64_t;  ///< the caller's id of a tracked agent
+
+/// One measured agent at one time: centre position (m, map frame), heading (rad, CCW from +x),
+/// speed (m/s, >= 0), box size (m).
+struct Measurement {
+  AgentId id = 0;
+  double x = 0.0, y = 0.0, theta = 0.0, v = 0.0;
+  double length_m = 4.5, width_m = 1.8;
+};
+
+/// One route hypothesis of an agent with its probability.
+struct RouteBelief {
+  std::vector<LaneId> lanes;
+  double probability = 0.0;
+};
+
+/// One passing order: the agent passes the other's conflict areas before (true) or after it.
+struct PassingOrder {
+  AgentId other = 0;
+  bool before = false;
+};
+
+/// One maneuver hypothesis (a set of passing orders; empty = no conflict to negotiate).
+struct ManeuverBelief {
+  std::vector<PassingOrder> orders;
+  double probability = 0.0;
+};
+
+/// An agent's marginal intentions.
+struct AgentIntention {
+  AgentId id = 0;
+  bool on_map = true;                     ///< false: no lane matched; no route hypotheses
+  std::vector<RouteBelief> routes;        ///< P(route), sums to 1 when on the map
+  std::vector<ManeuverBelief> maneuvers;  ///< P(maneuver), sums to 1
+  double mean_x = 0.0, mean_y = 0.0, mean_theta = 0.0, mean_v = 0.0;  ///< weighted mean state
+};
+
+/// One joint combination (R, M) present in the particle set and its probability (eq. 1).
+struct Combination {
+  struct Part {
+    AgentId agent = 0;
+    int route = -1;  ///< index into that agent's AgentIntention::routes, -1 when off the map
+    std::vector<PassingOrder> orders;
+  };
+  std::vector<Part> parts;  ///< one per agent, in agent order of intentions()
+  double probability = 0.0;
+};
+
+/// What the last update did.
+struct FilterDiagnostics {
+  std::uint64_t step = 0;
+  double time_s = 0.0;
+  std::size_t agents = 0;
+  std::size_t particles = 0;
+  double ess = 0.0;                       ///< effective sample size before resampling
+  std::size_t reinjected = 0;             ///< particles replaced by samples from the measurement
+  std::size_t agent_reinitialisations = 0;///< agents whose particles were re-drawn (cumulative)
+  std::size_t weight_collapses = 0;       ///< steps whose total weight was zero (cumulative)
+  std::size_t route_resets = 0;           ///< particles whose route had no successor (cumulative)
+  double ms_hypotheses = 0.0, ms_propagate = 0.0, ms_weight = 0.0, ms_resample = 0.0, ms_total = 0.0;
+  std::vector<std::string> notes;         ///< recoveries of this step, in words
+};
+
+/// A predicted (or true) state at an absolute time: centre position (m), heading (rad), speed (m/s).
+struct TrajectoryPoint {
+  double t_s = 0.0;
+  double x = 0.0, y = 0.0, theta = 0.0, v = 0.0;
+};
+
+/// One agent's future in one mode: points at t0 + k dt for k = 1..H (t0 itself is not included),
+/// each with an isotropic positional standard deviation for likelihood metrics.
+struct AgentMode {
+  double probability = 0.0;
+  std::vector<TrajectoryPoint> points;
+  std::vector<double> sigma_m;     ///< same length as points
+  std::vector<LaneId> route;       ///< lanes of the mode's route (empty for map-free models)
+  std::vector<PassingOrder> orders;///< the mode's passing orders (empty when none)
+  bool left_map = false;           ///< the rollout ran past the end of its route (map-free there)
+};
+
+/// All modes of one agent, most probable first. For the scene models a mode is one (route, passing
+/// orders) of the agent: the combinations that agree on them are merged into it.
+struct AgentPrediction {
+  AgentId id = 0;
+  std::vector<AgentMode> modes;
+};
+
+/// One joint combination (R, M) and every agent's trajectory in it.
+struct SceneMode {
+  double probability = 0.0;
+  std::vector<AgentId> agents;                         ///< agent order of trajectories
+  std::vector<std::vector<TrajectoryPoint>> trajectories;
+  std::vector<std::uint8_t> left_map;                  ///< per agent
+};
+
+/// A prediction of the whole scene from time t0.
+struct ScenePrediction {
+  std::string model;
+  double t0_s = 0.0;
+  double dt_s = 0.2;
+  double horizon_s = 0.0;
+  std::vector<SceneMode> combinations;   ///< most probable first
+  std::vector<AgentPrediction> agents;   ///< per agent, most probable mode first
+  std::size_t combinations_total = 0;    ///< present in the particle set before pruning
+  double pruned_probability = 0.0;       ///< probability mass of combinations not rolled out
+
+  /// The agent's prediction, or nullptr.
+  const AgentPrediction* agent(AgentId id) const;
+};
+
+/// Options of a prediction request.
+struct PredictOptions {
+  double horizon_s = 10.0;        ///< T: a positive whole multiple of the model's dt
+  double min_probability = 0.0;   ///< combinations below this are not rolled out (their mass is reported)
+  std::size_t max_combinations = 0;  ///< keep only the most probable M combinations (0 = all)
+  /// Condition on one agent's known future (e.g. the ego vehicle's plan): its trajectory is fixed to
+  /// these points (at the model's steps; linear interpolation in between, held after the last) and
+  /// the other agents react to it.
+  std::optional<AgentId> ego;
+  std::vector<TrajectoryPoint> ego_plan;
+};
+
+}  // namespace interplay
