@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <unordered_map>
@@ -476,6 +477,29 @@ struct SceneFilter::Impl {
     diag.ms_resample = msSince(t0);
   }
 
+  // Systematic resampling of the current particles to a new count; the agent 0xfffffffe stream of
+  // the resampling purpose keeps it apart from the step's own resampling draw.
+  void setParticleCount(std::size_t n) {
+    if (n == 0) throw InputError("setParticleCount: the particle count must be positive");
+    if (n > std::numeric_limits<std::uint32_t>::max())
+      throw InputError("setParticleCount: " + std::to_string(n) + " particles are too many");
+    if (n == N()) return;
+    if (store.agents() == 0) {  // nothing tracked yet: the next agents are drawn with n particles
+      cfg.particles = n;
+      return;
+    }
+    std::vector<std::uint32_t> anc(n);
+    RandomStream rs(cfg.seed, RandomPurpose::Resample, step, 0xfffffffeu, static_cast<std::uint32_t>(n));
+    kernels::systematicResample(store.log_weight, 1.0 - rs.uniform(), anc);
+    ParticleStore next(store.agents(), n);
+    for (std::size_t k = 0; k < n; ++k) store.copyParticleTo(next, anc[k], k);
+    std::fill(next.log_weight.begin(), next.log_weight.end(), -std::log(static_cast<double>(n)));
+    store = std::move(next);
+    scratch.resize(store.agents(), n);
+    ancestors.resize(n);
+    cfg.particles = n;
+  }
+
   void continue_routes_from(AgentTrack& a) {
     std::vector<LaneMatch> matches;
     std::vector<Route> next = searchFor(a.z, matches);
@@ -678,6 +702,7 @@ SceneFilter::SceneFilter(SceneFilter&&) noexcept = default;
 SceneFilter& SceneFilter::operator=(SceneFilter&&) noexcept = default;
 
 void SceneFilter::update(double t_s, std::span<const Measurement> measurements) { impl_->update(t_s, measurements); }
+void SceneFilter::setParticleCount(std::size_t particles) { impl_->setParticleCount(particles); }
 void SceneFilter::remove(AgentId id) {
   impl_->removeAgent(id);
   impl_->computeIntentions();

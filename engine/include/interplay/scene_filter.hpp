@@ -55,6 +55,11 @@ class SceneFilter {
   /// or a time that does not increase; the filter is unchanged then.
   void update(double t_s, std::span<const Measurement> measurements);
 
+  /// Changes N for the following updates: the current particles are resampled systematically to
+  /// the new count (deterministic: a function of the seed, the step and the new count only). The
+  /// intentions and diagnostics stay those of the last update. Throws InputError for 0.
+  void setParticleCount(std::size_t particles);
+
   /// Removes a tracked agent at once (e.g. the caller's tracker lost it), instead of waiting for
   /// the timeout. Throws InputError for an id that is not tracked.
   void remove(AgentId id);

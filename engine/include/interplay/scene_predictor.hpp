@@ -28,6 +28,10 @@ class ScenePredictor : public Predictor {
   ScenePrediction predict(const PredictOptions& options) const override;
 
   const SceneFilter& filter() const { return filter_; }
+  /// See SceneFilter::setParticleCount.
+  void setParticleCount(std::size_t particles) { filter_.setParticleCount(particles); }
+  /// See SceneFilter::remove.
+  void remove(AgentId id) { filter_.remove(id); }
 
  private:
   std::shared_ptr<const Map> map_;
