@@ -12,6 +12,10 @@ option(INTERPLAY_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(INTERPLAY_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(INTERPLAY_WERROR "Treat warnings as errors" OFF)
 
+# The static libraries go into the shared libinterplay and the Python module.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+include(GNUInstallDirs)
+
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)

@@ -36,6 +36,7 @@ add_library(interplay_engine
   src/simulator.cpp
   src/experiments.cpp
   src/reproduce.cpp
+  src/engine.cpp
   ${_builtin_cpp}
 )
 add_library(interplay::engine ALIAS interplay_engine)
@@ -45,3 +46,36 @@ target_include_directories(interplay_engine PRIVATE ${GeographicLib_INCLUDE_DIRS
 target_link_libraries(interplay_engine
   PUBLIC Eigen3::Eigen interplay::kernels TBB::tbb
   PRIVATE pugixml::pugixml nlohmann_json::nlohmann_json ${GeographicLib_LIBRARIES} interplay_warnings)
+target_compile_definitions(interplay_engine PRIVATE INTERPLAY_VERSION="${PROJECT_VERSION}")
+
+# The embedding library: libinterplay.so with the C++ Engine (engine.hpp) and the C ABI
+# (interplay_c.h). Its dependencies (TBB, pugixml, GeographicLib) are private, so consumers need
+# only the installed lean headers: types.hpp, engine.hpp, error.hpp, interplay_c.h.
+add_library(interplay_shared SHARED src/c_api.cpp)
+add_library(interplay::interplay ALIAS interplay_shared)
+set_target_properties(interplay_shared PROPERTIES
+  OUTPUT_NAME interplay EXPORT_NAME interplay
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+target_include_directories(interplay_shared PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(interplay_shared PUBLIC cxx_std_20)
+target_link_libraries(interplay_shared PRIVATE $<LINK_LIBRARY:WHOLE_ARCHIVE,interplay_engine> interplay_warnings)
+
+set(INTERPLAY_PUBLIC_HEADERS
+  include/interplay/types.hpp include/interplay/engine.hpp include/interplay/error.hpp
+  include/interplay/interplay_c.h)
+install(FILES ${INTERPLAY_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/interplay)
+install(TARGETS interplay_shared EXPORT interplayTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+set(_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/interplay)
+install(EXPORT interplayTargets NAMESPACE interplay:: DESTINATION ${_cmake_dir})
+include(CMakePackageConfigHelpers)
+configure_package_config_file(${CMAKE_CURRENT_SOURCE_DIR}/interplayConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/interplayConfig.cmake INSTALL_DESTINATION ${_cmake_dir})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/interplayConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/interplayConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/interplayConfigVersion.cmake
+  DESTINATION ${_cmake_dir})

@@ -23,6 +23,7 @@ add_executable(interplay_tests
   test_paper_scenes.cpp
   test_metrics.cpp
   test_baselines.cpp
+  test_engine.cpp
   reference_propagate.cpp
   test_support.cpp
 )
@@ -38,3 +39,19 @@ gtest_discover_tests(interplay_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME cli.map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:interplay>)
 # The plotting script of `interplay reproduce` (skips when /usr/bin/python3 has no matplotlib).
 add_test(NAME plot.reproduce COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_reproduce.sh)
+
+# The embedding interfaces: the C ABI from a C program, the reference output for the pytest suite,
+# and an external consumer project built against `cmake --install` into a temporary prefix.
+enable_language(C)
+add_executable(interplay_c_api_test test_c_api.c)
+set_target_properties(interplay_c_api_test PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(interplay_c_api_test PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${INTERPLAY_WERROR}>:-Werror>)
+target_link_libraries(interplay_c_api_test PRIVATE interplay::interplay m)
+add_test(NAME c_api COMMAND interplay_c_api_test)
+
+add_executable(interplay_api_reference api_reference.cpp)
+target_link_libraries(interplay_api_reference PRIVATE interplay::engine nlohmann_json::nlohmann_json interplay_warnings)
+
+add_test(NAME consumer.find_package
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/consumer
+          ${CMAKE_COMMAND})

@@ -135,8 +135,8 @@ struct PredictOptions {
   /// Condition on one agent's known future (e.g. the ego vehicle's plan): its trajectory is fixed to
   /// these points (at the model's steps; linear interpolation in between, held after the last) and
   /// the other agents react to it.
-  std::optional<AgentId> ego;
-  std::vector<TrajectoryPoint> ego_plan;
+  std::optional<AgentId> ego{};
+  std::vector<TrajectoryPoint> ego_plan{};
 };
 
 }  // namespace interplay

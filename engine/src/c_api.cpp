@@ -1,0 +1,353 @@
+// The C ABI (interplay_c.h) over the Engine: every entry point catches every exception, maps it to
+// a status and keeps its message in a thread-local last-error string.
+
+#include "interplay/interplay_c.h"
+
+#include "interplay/engine.hpp"
+#include "interplay/error.hpp"
+
+#include <mutex>
+#include <new>
+#include <optional>
+#include <string>
+#include <unordered_set>
+#include <vector>
+
+struct interplay_engine {
+  interplay::Engine engine;
+  std::vector<interplay::AgentIntention> intentions;  // of the last update
+  std::optional<interplay::ScenePrediction> prediction;  // of the last interplay_predict
+  explicit interplay_engine(interplay::Engine e) : engine(std::move(e)) {}
+};
+
+namespace {
+
+thread_local std::string last_error;
+
+// Live handles, so that a call after interplay_destroy is an error and not a crash.
+std::mutex live_mutex;
+std::unordered_set<const interplay_engine*> live;
+
+interplay_status fail(interplay_status s, std::string message) {
+  last_error = std::move(message);
+  return s;
+}
+
+// Runs f, mapping exceptions to statuses.
+template <class F>
+interplay_status guarded(const char* what, F&& f) {
+  try {
+    return f();
+  } catch (const interplay::MapError& e) {
+    return fail(INTERPLAY_MAP_ERROR, std::string(what) + ": " + e.what());
+  } catch (const interplay::Error& e) {
+    return fail(INTERPLAY_INPUT_ERROR, std::string(what) + ": " + e.what());
+  } catch (const std::bad_alloc&) {
+    return fail(INTERPLAY_INTERNAL_ERROR, std::string(what) + ": out of memory");
+  } catch (const std::exception& e) {
+    return fail(INTERPLAY_INTERNAL_ERROR, std::string(what) + ": " + e.what());
+  } catch (...) {
+    return fail(INTERPLAY_INTERNAL_ERROR, std::string(what) + ": unknown error");
+  }
+}
+
+interplay_status checkHandle(const char* what, const interplay_engine* e) {
+  if (e == nullptr) return fail(INTERPLAY_NULL_ARGUMENT, std::string(what) + ": engine is NULL");
+  std::lock_guard<std::mutex> lock(live_mutex);
+  if (live.count(e) == 0)
+    return fail(INTERPLAY_INVALID_HANDLE, std::string(what) + ": not a live engine (destroyed, or never created)");
+  return INTERPLAY_OK;
+}
+
+// The size-query pattern: NULL/0 asks for the count; a buffer must hold every element.
+interplay_status checkBuffer(const char* what, const void* out, std::size_t capacity, std::size_t* count,
+                             std::size_t needed) {
+  if (count == nullptr) return fail(INTERPLAY_NULL_ARGUMENT, std::string(what) + ": count is NULL");
+  *count = needed;
+  if (out == nullptr && capacity == 0) return INTERPLAY_OK;
+  if (out == nullptr) return fail(INTERPLAY_NULL_ARGUMENT, std::string(what) + ": buffer is NULL but capacity is not 0");
+  if (capacity < needed)
+    return fail(INTERPLAY_BUFFER_TOO_SMALL, std::string(what) + ": buffer holds " + std::to_string(capacity) +
+                                                " elements, " + std::to_string(needed) + " needed");
+  return INTERPLAY_OK;
+}
+
+// Reads into a caller buffer: `n` counts the elements, `fill` writes them.
+template <class T, class Count, class Fill>
+interplay_status readInto(const char* what, const interplay_engine* e, T* out, std::size_t capacity,
+                          std::size_t* count, Count&& n, Fill&& fill) {
+  if (const interplay_status s = checkHandle(what, e); s != INTERPLAY_OK) return s;
+  return guarded(what, [&] {
+    const interplay_status s = checkBuffer(what, out, capacity, count, n());
+    if (s != INTERPLAY_OK || out == nullptr) return s;
+    fill(out);
+    return INTERPLAY_OK;
+  });
+}
+
+const interplay::ScenePrediction* predictionOf(const interplay_engine* e) {
+  return e->prediction ? &*e->prediction : nullptr;
+}
+
+interplay_status create(const char* what, const char* map, const char* config, bool config_is_file,
+                        interplay_engine** out) {
+  if (out == nullptr) return fail(INTERPLAY_NULL_ARGUMENT, std::string(what) + ": out is NULL");
+  *out = nullptr;
+  if (map == nullptr) return fail(INTERPLAY_NULL_ARGUMENT, std::string(what) + ": map is NULL");
+  if (config_is_file && config == nullptr)
+    return fail(INTERPLAY_NULL_ARGUMENT, std::string(what) + ": config_path is NULL");
+  return guarded(what, [&] {
+    interplay::EngineOptions o;
+    o.map = map;
+    if (config_is_file) o.config_file = config;
+    else if (config != nullptr) o.config_json = config;
+    auto* e = new interplay_engine(interplay::Engine(o));
+    {
+      std::lock_guard<std::mutex> lock(live_mutex);
+      live.insert(e);
+    }
+    *out = e;
+    return INTERPLAY_OK;
+  });
+}
+
+}  // namespace
+
+extern "C" {
+
+const char* interplay_version(void) { return interplay::version(); }
+const char* interplay_last_error(void) { return last_error.c_str(); }
+
+interplay_status interplay_create(const char* map, const char* config_json, interplay_engine** out) {
+  return create("interplay_create", map, config_json, false, out);
+}
+
+interplay_status interplay_create_from_config_file(const char* map, const char* config_path, interplay_engine** out) {
+  return create("interplay_create_from_config_file", map, config_path, true, out);
+}
+
+interplay_status interplay_destroy(interplay_engine* engine) {
+  if (engine == nullptr) return INTERPLAY_OK;
+  {
+    std::lock_guard<std::mutex> lock(live_mutex);
+    if (live.erase(engine) == 0)
+      return fail(INTERPLAY_INVALID_HANDLE, "interplay_destroy: not a live engine (destroyed twice?)");
+  }
+  delete engine;
+  return INTERPLAY_OK;
+}
+
+interplay_status interplay_update(interplay_engine* engine, double t_s, const int64_t* ids, const double* states,
+                                  const double* sizes, size_t n) {
+  const char* what = "interplay_update";
+  if (const interplay_status s = checkHandle(what, engine); s != INTERPLAY_OK) return s;
+  if (n > 0 && (ids == nullptr || states == nullptr))
+    return fail(INTERPLAY_NULL_ARGUMENT, std::string(what) + ": ids or states is NULL with n = " + std::to_string(n));
+  return guarded(what, [&] {
+    std::vector<interplay::Measurement> z(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      z[i].id = ids[i];
+      z[i].x = states[4 * i];
+      z[i].y = states[4 * i + 1];
+      z[i].theta = states[4 * i + 2];
+      z[i].v = states[4 * i + 3];
+      if (sizes != nullptr) {
+        z[i].length_m = sizes[2 * i];
+        z[i].width_m = sizes[2 * i + 1];
+      }
+    }
+    engine->engine.update(t_s, z);
+    engine->intentions = engine->engine.intentions();
+    return INTERPLAY_OK;
+  });
+}
+
+interplay_status interplay_remove(interplay_engine* engine, int64_t id) {
+  if (const interplay_status s = checkHandle("interplay_remove", engine); s != INTERPLAY_OK) return s;
+  return guarded("interplay_remove", [&] {
+    engine->engine.remove(id);
+    engine->intentions = engine->engine.intentions();
+    return INTERPLAY_OK;
+  });
+}
+
+interplay_status interplay_intentions(const interplay_engine* engine, interplay_intention* out, size_t capacity,
+                                      size_t* count) {
+  return readInto(
+      "interplay_intentions", engine, out, capacity, count, [&] { return engine->intentions.size(); },
+      [&](interplay_intention* o) {
+        for (const auto& it : engine->intentions)
+          *o++ = {it.id, it.on_map ? 1 : 0, it.mean_x, it.mean_y, it.mean_theta, it.mean_v, it.routes.size(),
+                  it.maneuvers.size()};
+      });
+}
+
+interplay_status interplay_routes(const interplay_engine* engine, interplay_route* out, size_t capacity, size_t* count) {
+  return readInto(
+      "interplay_routes", engine, out, capacity, count,
+      [&] {
+        std::size_t n = 0;
+        for (const auto& it : engine->intentions) n += it.routes.size();
+        return n;
+      },
+      [&](interplay_route* o) {
+        std::size_t offset = 0;
+        for (const auto& it : engine->intentions)
+          for (std::size_t k = 0; k < it.routes.size(); ++k) {
+            *o++ = {it.id, k, it.routes[k].probability, offset, it.routes[k].lanes.size()};
+            offset += it.routes[k].lanes.size();
+          }
+      });
+}
+
+interplay_status interplay_route_lanes(const interplay_engine* engine, int64_t* out, size_t capacity, size_t* count) {
+  return readInto(
+      "interplay_route_lanes", engine, out, capacity, count,
+      [&] {
+        std::size_t n = 0;
+        for (const auto& it : engine->intentions)
+          for (const auto& r : it.routes) n += r.lanes.size();
+        return n;
+      },
+      [&](int64_t* o) {
+        for (const auto& it : engine->intentions)
+          for (const auto& r : it.routes)
+            for (interplay::LaneId l : r.lanes) *o++ = l;
+      });
+}
+
+interplay_status interplay_maneuvers(const interplay_engine* engine, interplay_maneuver* out, size_t capacity,
+                                     size_t* count) {
+  return readInto(
+      "interplay_maneuvers", engine, out, capacity, count,
+      [&] {
+        std::size_t n = 0;
+        for (const auto& it : engine->intentions) n += it.maneuvers.size();
+        return n;
+      },
+      [&](interplay_maneuver* o) {
+        std::size_t offset = 0;
+        for (const auto& it : engine->intentions)
+          for (const auto& m : it.maneuvers) {
+            *o++ = {it.id, m.probability, offset, m.orders.size()};
+            offset += m.orders.size();
+          }
+      });
+}
+
+interplay_status interplay_maneuver_orders(const interplay_engine* engine, interplay_passing_order* out,
+                                           size_t capacity, size_t* count) {
+  return readInto(
+      "interplay_maneuver_orders", engine, out, capacity, count,
+      [&] {
+        std::size_t n = 0;
+        for (const auto& it : engine->intentions)
+          for (const auto& m : it.maneuvers) n += m.orders.size();
+        return n;
+      },
+      [&](interplay_passing_order* o) {
+        for (const auto& it : engine->intentions)
+          for (const auto& m : it.maneuvers)
+            for (const auto& p : m.orders) *o++ = {p.other, p.before ? 1 : 0};
+      });
+}
+
+interplay_status interplay_route_probabilities(const interplay_engine* engine, int64_t id, double* out,
+                                               size_t capacity, size_t* count) {
+  const char* what = "interplay_route_probabilities";
+  if (const interplay_status s = checkHandle(what, engine); s != INTERPLAY_OK) return s;
+  const interplay::AgentIntention* agent = nullptr;
+  for (const auto& it : engine->intentions)
+    if (it.id == id) agent = &it;
+  if (agent == nullptr) {
+    if (count != nullptr) *count = 0;
+    return fail(INTERPLAY_INPUT_ERROR, std::string(what) + ": agent " + std::to_string(id) + " is not tracked");
+  }
+  return readInto(
+      what, engine, out, capacity, count, [&] { return agent->routes.size(); },
+      [&](double* o) {
+        for (const auto& r : agent->routes) *o++ = r.probability;
+      });
+}
+
+interplay_status interplay_predict(interplay_engine* engine, double horizon_s, double min_probability,
+                                   size_t max_combinations) {
+  if (const interplay_status s = checkHandle("interplay_predict", engine); s != INTERPLAY_OK) return s;
+  return guarded("interplay_predict", [&] {
+    interplay::PredictOptions o;
+    o.horizon_s = horizon_s;
+    o.min_probability = min_probability;
+    o.max_combinations = max_combinations;
+    engine->prediction = engine->engine.predict(o);
+    return INTERPLAY_OK;
+  });
+}
+
+interplay_status interplay_prediction_modes(const interplay_engine* engine, interplay_mode* out, size_t capacity,
+                                            size_t* count) {
+  const char* what = "interplay_prediction_modes";
+  if (const interplay_status s = checkHandle(what, engine); s != INTERPLAY_OK) return s;
+  const interplay::ScenePrediction* p = predictionOf(engine);
+  if (p == nullptr) return fail(INTERPLAY_NO_RESULT, std::string(what) + ": no prediction yet (call interplay_predict)");
+  return readInto(
+      what, engine, out, capacity, count,
+      [&] {
+        std::size_t n = 0;
+        for (const auto& a : p->agents) n += a.modes.size();
+        return n;
+      },
+      [&](interplay_mode* o) {
+        std::size_t offset = 0;
+        for (const auto& a : p->agents)
+          for (const auto& m : a.modes) {
+            *o++ = {a.id, m.probability, offset, m.points.size(), m.left_map ? 1 : 0};
+            offset += m.points.size();
+          }
+      });
+}
+
+interplay_status interplay_prediction_points(const interplay_engine* engine, interplay_point* out, size_t capacity,
+                                             size_t* count) {
+  const char* what = "interplay_prediction_points";
+  if (const interplay_status s = checkHandle(what, engine); s != INTERPLAY_OK) return s;
+  const interplay::ScenePrediction* p = predictionOf(engine);
+  if (p == nullptr) return fail(INTERPLAY_NO_RESULT, std::string(what) + ": no prediction yet (call interplay_predict)");
+  return readInto(
+      what, engine, out, capacity, count,
+      [&] {
+        std::size_t n = 0;
+        for (const auto& a : p->agents)
+          for (const auto& m : a.modes) n += m.points.size();
+        return n;
+      },
+      [&](interplay_point* o) {
+        for (const auto& a : p->agents)
+          for (const auto& m : a.modes)
+            for (std::size_t k = 0; k < m.points.size(); ++k) {
+              const auto& q = m.points[k];
+              *o++ = {q.t_s, q.x, q.y, q.theta, q.v, k < m.sigma_m.size() ? m.sigma_m[k] : 0.0};
+            }
+      });
+}
+
+interplay_status interplay_diagnostics_get(const interplay_engine* engine, interplay_diagnostics* out) {
+  const char* what = "interplay_diagnostics_get";
+  if (const interplay_status s = checkHandle(what, engine); s != INTERPLAY_OK) return s;
+  if (out == nullptr) return fail(INTERPLAY_NULL_ARGUMENT, std::string(what) + ": out is NULL");
+  return guarded(what, [&] {
+    const interplay::FilterDiagnostics d = engine->engine.diagnostics();
+    *out = {d.step, d.time_s, d.agents, d.particles, d.ess, d.reinjected, d.ms_hypotheses,
+            d.ms_propagate, d.ms_weight, d.ms_resample, d.ms_total};
+    return INTERPLAY_OK;
+  });
+}
+
+interplay_status interplay_set_time_budget(interplay_engine* engine, double budget_ms, size_t min_particles) {
+  if (const interplay_status s = checkHandle("interplay_set_time_budget", engine); s != INTERPLAY_OK) return s;
+  return guarded("interplay_set_time_budget", [&] {
+    engine->engine.setTimeBudget(budget_ms, min_particles);
+    return INTERPLAY_OK;
+  });
+}
+
+}  // extern "C"

@@ -1,0 +1,142 @@
+// The embedding API (engine.hpp): results independent of the arena's thread count, the latency
+// budget, configuration errors naming the key, and an engine that is unchanged after an error.
+
+#include "interplay/engine.hpp"
+#include "interplay/error.hpp"
+#include "interplay/json_map.hpp"
+#include "interplay/scene_filter.hpp"
+
+#include <gtest/gtest.h>
+
+#include <numbers>
+#include <vector>
+
+namespace interplay {
+namespace {
+
+std::vector<Measurement> scene(double t) {
+  return {{1, 1.75, -30.0 + 6.0 * t, std::numbers::pi / 2, 6.0},
+          {2, -35.0 + 7.0 * t, -1.75, 0.0, 7.0},
+          {3, 35.0 - 7.0 * t, 1.75, std::numbers::pi, 7.0}};
+}
+
+EngineOptions options(int threads, const std::string& config = R"({"particles": 400, "seed": 3})") {
+  EngineOptions o;
+  o.config_json = config;
+  o.threads = threads;
+  return o;
+}
+
+void run(Engine& e, int steps) {
+  for (int k = 0; k < steps; ++k) e.update(0.2 * k, scene(0.2 * k));
+}
+
+TEST(Engine, OneThreadArenaGivesTheSameResultsAsTwo) {
+  Engine one(options(1)), two(options(2));
+  EXPECT_EQ(one.info().threads, 1u);
+  EXPECT_EQ(two.info().threads, 2u);
+  run(one, 8);
+  run(two, 8);
+  const auto a = one.intentions(), b = two.intentions();
+  ASSERT_EQ(a.size(), 3u);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].routes.size(), b[i].routes.size());
+    for (std::size_t k = 0; k < a[i].routes.size(); ++k) EXPECT_EQ(a[i].routes[k].probability, b[i].routes[k].probability);
+    EXPECT_EQ(a[i].mean_x, b[i].mean_x);
+    EXPECT_EQ(a[i].mean_v, b[i].mean_v);
+  }
+  PredictOptions po;
+  po.horizon_s = 2.0;
+  const ScenePrediction pa = one.predict(po), pb = two.predict(po);
+  ASSERT_EQ(pa.agents.size(), pb.agents.size());
+  for (std::size_t i = 0; i < pa.agents.size(); ++i) {
+    ASSERT_EQ(pa.agents[i].modes.size(), pb.agents[i].modes.size());
+    for (std::size_t m = 0; m < pa.agents[i].modes.size(); ++m) {
+      EXPECT_EQ(pa.agents[i].modes[m].probability, pb.agents[i].modes[m].probability);
+      EXPECT_EQ(pa.agents[i].modes[m].points.back().x, pb.agents[i].modes[m].points.back().x);
+    }
+  }
+}
+
+TEST(Engine, ThreadsOptionOverridesTheConfig) {
+  Engine e(options(-1, R"({"threads": 1})"));
+  EXPECT_EQ(e.info().threads, 1u);
+  EXPECT_THROW(Engine(options(-2)), InputError);
+}
+
+TEST(Engine, UnknownConfigKeyIsRejectedWithItsName) {
+  try {
+    Engine e(options(1, R"({"particels": 10})"));
+    FAIL() << "no error";
+  } catch (const InputError& err) {
+    EXPECT_NE(std::string(err.what()).find("particels"), std::string::npos) << err.what();
+  }
+}
+
+TEST(Engine, BadMapAndBadInputAreErrorsAndLeaveTheEngineUnchanged) {
+  EngineOptions bad = options(1);
+  bad.map = "builtin:nowhere";
+  EXPECT_THROW(Engine{bad}, Error);
+  Engine e(options(1));
+  EXPECT_THROW(e.time(), InputError);
+  EXPECT_THROW(e.predict(), InputError);
+  run(e, 3);
+  const auto before = e.intentions();
+  std::vector<Measurement> z = scene(0.6);
+  z[1].v = -1.0;
+  EXPECT_THROW(e.update(0.6, z), InputError);
+  EXPECT_THROW(e.update(0.4, scene(0.4)), InputError);  // time does not increase
+  EXPECT_EQ(e.time(), 0.4);
+  EXPECT_EQ(e.intentions()[0].routes[0].probability, before[0].routes[0].probability);
+  EXPECT_THROW(e.remove(99), InputError);
+  EXPECT_THROW(e.setTimeBudget(-1.0), InputError);
+}
+
+TEST(Engine, TimeBudgetLowersTheParticleCountAndOffRestoresIt) {
+  Engine e(options(1));
+  EXPECT_EQ(e.timeBudget(), 0.0);
+  e.setTimeBudget(1e-6, 50);  // no step fits: N drops to the floor
+  run(e, 4);
+  EXPECT_EQ(e.info().particles, 50u);
+  EXPECT_EQ(e.info().configured_particles, 400u);
+  EXPECT_EQ(e.diagnostics().particles, 50u);
+  EXPECT_GT(e.diagnostics().ms_total, 0.0);
+  double sum = 0.0;
+  for (const auto& r : e.intentions()[0].routes) sum += r.probability;
+  EXPECT_NEAR(sum, 1.0, 1e-9);
+  e.setTimeBudget(0.0);
+  EXPECT_EQ(e.info().particles, 400u);
+  e.update(0.8, scene(0.8));
+  EXPECT_EQ(e.diagnostics().particles, 400u);
+}
+
+TEST(Engine, ChangingTheParticleCountIsDeterministic) {
+  auto map = std::make_shared<const Map>(loadBuiltinMap("intersection4"));
+  FilterConfig c = preset("paper");
+  c.particles = 300;
+  c.threads = 1;
+  SceneFilter a(map, c), b(map, c);
+  for (SceneFilter* f : {&a, &b}) {
+    for (int k = 0; k < 3; ++k) f->update(0.2 * k, scene(0.2 * k));
+    f->setParticleCount(120);
+    for (int k = 3; k < 6; ++k) f->update(0.2 * k, scene(0.2 * k));
+  }
+  EXPECT_EQ(a.diagnostics().particles, 120u);
+  EXPECT_EQ(a.particles().particles(), 120u);
+  EXPECT_EQ(a.intentions()[0].routes[0].probability, b.intentions()[0].routes[0].probability);
+  EXPECT_EQ(a.intentions()[2].mean_x, b.intentions()[2].mean_x);
+  EXPECT_THROW(a.setParticleCount(0), InputError);
+}
+
+TEST(Engine, SharesALoadedMap) {
+  auto map = std::make_shared<const Map>(loadBuiltinMap("intersection4"));
+  Engine a(map, options(1)), b(map, options(1));
+  EXPECT_EQ(&a.map(), &b.map());
+  EXPECT_EQ(a.info().map_lanes, map->size());
+  EXPECT_THROW(Engine(nullptr, options(1)), InputError);
+  EXPECT_FALSE(std::string(version()).empty());
+}
+
+}  // namespace
+}  // namespace interplay
