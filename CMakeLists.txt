@@ -11,6 +11,7 @@ endif()
 option(INTERPLAY_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(INTERPLAY_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(INTERPLAY_WERROR "Treat warnings as errors" OFF)
+option(INTERPLAY_BUILD_PYTHON "Build the Python module (when pybind11 and /usr/bin/python3 are found)" ON)
 
 # The static libraries go into the shared libinterplay and the Python module.
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
@@ -48,4 +49,8 @@ if(INTERPLAY_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+# After tests/: the module's pytest suite uses a program defined there.
+if(INTERPLAY_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()

@@ -6,7 +6,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libtbb-dev libbenchmark-dev libgtest-dev libgmock-dev
   libpugixml-dev libgeographiclib-dev nlohmann-json3-dev libcli11-dev librandom123-dev
-  python3 python3-matplotlib
+  python3 python3-matplotlib python3-dev python3-numpy python3-pytest pybind11-dev
 )
 missing=()
 for p in "${packages[@]}"; do
