@@ -103,8 +103,9 @@ std::size_t readC(const interplay_engine* e, std::vector<interplay_intention>& a
   return a.size() + r.size() + lanes.size();
 }
 
-void BM_ApiStep_Cpp(benchmark::State& state) {
-  CppScene s(state.range(0));
+// Updates from t = 2 s to 5 s (then a fresh scene, untimed), each followed by `read`.
+template <class Scene, class Read>
+void stepLoop(benchmark::State& state, Scene& s, Read&& read) {
   for (auto _ : state) {
     if (s.t > 5.0) {
       state.PauseTiming();
@@ -112,8 +113,13 @@ void BM_ApiStep_Cpp(benchmark::State& state) {
       state.ResumeTiming();
     }
     s.step();
-    benchmark::DoNotOptimize(s.engine->intentions());
+    read();
   }
+}
+
+void BM_ApiStep_Cpp(benchmark::State& state) {
+  CppScene s(state.range(0));
+  stepLoop(state, s, [&] { benchmark::DoNotOptimize(s.engine->intentions()); });
 }
 BENCHMARK(BM_ApiStep_Cpp)->Arg(1000)->Arg(10)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
@@ -122,15 +128,7 @@ void BM_ApiStep_C(benchmark::State& state) {
   std::vector<interplay_intention> a;
   std::vector<interplay_route> r;
   std::vector<std::int64_t> lanes;
-  for (auto _ : state) {
-    if (s.t > 5.0) {
-      state.PauseTiming();
-      s.reset();
-      state.ResumeTiming();
-    }
-    s.step();
-    benchmark::DoNotOptimize(readC(s.engine, a, r, lanes));
-  }
+  stepLoop(state, s, [&] { benchmark::DoNotOptimize(readC(s.engine, a, r, lanes)); });
 }
 BENCHMARK(BM_ApiStep_C)->Arg(1000)->Arg(10)->Unit(benchmark::kMicrosecond)->UseRealTime();
 

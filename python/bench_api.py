@@ -30,6 +30,20 @@ def fresh(particles=1000):
     return e, 2.0
 
 
+def step_times(e, t):
+    """Median wall time (us) of 15 updates plus reading the intentions, from t = 2.0 to 5.0 s as
+    BM_ApiStep_* does."""
+    steps = []
+    for _ in range(15):
+        ids, states = scene(t)
+        start = time.perf_counter()
+        e.update(t, ids, states)
+        e.intentions()
+        steps.append((time.perf_counter() - start) * 1e6)
+        t += 0.2
+    return statistics.median(steps)
+
+
 def timed(fn, calls):
     start = time.perf_counter()
     for _ in range(calls):
@@ -48,26 +62,9 @@ def main(repetitions):
                 p.modes(int(a))
         results["predict"].append(timed(predict, 20))
         results["read"].append(timed(e.intentions, 2000))
-        steps = []
-        for _ in range(15):  # t from 2.0 to 5.0 s, as BM_ApiStep_*
-            ids, states = scene(t)
-            start = time.perf_counter()
-            e.update(t, ids, states)
-            e.intentions()
-            steps.append((time.perf_counter() - start) * 1e6)
-            t += 0.2
-        results["step"].append(statistics.median(steps))
+        results["step"].append(step_times(e, t))
         # N = 10: the step is cheap, the module's own cost (independent of N) stands out.
-        e, t = fresh(10)
-        steps = []
-        for _ in range(15):
-            ids, states = scene(t)
-            start = time.perf_counter()
-            e.update(t, ids, states)
-            e.intentions()
-            steps.append((time.perf_counter() - start) * 1e6)
-            t += 0.2
-        results["step_n10"].append(statistics.median(steps))
+        results["step_n10"].append(step_times(*fresh(10)))
     for name, values in results.items():
         print(f"{name:9s} median {statistics.median(values):10.1f} us  (over {repetitions} repetitions)")
 

@@ -6,18 +6,62 @@
 #include "interplay/engine.hpp"
 #include "interplay/error.hpp"
 
+#include <algorithm>
 #include <mutex>
 #include <new>
-#include <optional>
 #include <string>
 #include <unordered_set>
 #include <vector>
 
+// The results in the flat layout of the ABI, built once per update (intentions) and per predict,
+// so that every reading call is a copy.
 struct interplay_engine {
   interplay::Engine engine;
   std::vector<interplay::AgentIntention> intentions;  // of the last update
-  std::optional<interplay::ScenePrediction> prediction;  // of the last interplay_predict
+  std::vector<interplay_intention> agents;
+  std::vector<interplay_route> routes;
+  std::vector<int64_t> lanes;
+  std::vector<interplay_maneuver> maneuvers;
+  std::vector<interplay_passing_order> orders;
+  bool predicted = false;  // of the last interplay_predict:
+  std::vector<interplay_mode> modes;
+  std::vector<interplay_point> points;
   explicit interplay_engine(interplay::Engine e) : engine(std::move(e)) {}
+
+  void readIntentions() {
+    intentions = engine.intentions();
+    agents.clear();
+    routes.clear();
+    lanes.clear();
+    maneuvers.clear();
+    orders.clear();
+    for (const auto& it : intentions) {
+      agents.push_back({it.id, it.on_map ? 1 : 0, it.mean_x, it.mean_y, it.mean_theta, it.mean_v, it.routes.size(),
+                        it.maneuvers.size()});
+      for (std::size_t k = 0; k < it.routes.size(); ++k) {
+        routes.push_back({it.id, k, it.routes[k].probability, lanes.size(), it.routes[k].lanes.size()});
+        lanes.insert(lanes.end(), it.routes[k].lanes.begin(), it.routes[k].lanes.end());
+      }
+      for (const auto& m : it.maneuvers) {
+        maneuvers.push_back({it.id, m.probability, orders.size(), m.orders.size()});
+        for (const auto& p : m.orders) orders.push_back({p.other, p.before ? 1 : 0});
+      }
+    }
+  }
+
+  void readPrediction(const interplay::ScenePrediction& p) {
+    modes.clear();
+    points.clear();
+    for (const auto& a : p.agents)
+      for (const auto& m : a.modes) {
+        modes.push_back({a.id, m.probability, points.size(), m.points.size(), m.left_map ? 1 : 0});
+        for (std::size_t k = 0; k < m.points.size(); ++k) {
+          const auto& q = m.points[k];
+          points.push_back({q.t_s, q.x, q.y, q.theta, q.v, k < m.sigma_m.size() ? m.sigma_m[k] : 0.0});
+        }
+      }
+    predicted = true;
+  }
 };
 
 namespace {
@@ -72,21 +116,21 @@ interplay_status checkBuffer(const char* what, const void* out, std::size_t capa
   return INTERPLAY_OK;
 }
 
-// Reads into a caller buffer: `n` counts the elements, `fill` writes them.
-template <class T, class Count, class Fill>
-interplay_status readInto(const char* what, const interplay_engine* e, T* out, std::size_t capacity,
-                          std::size_t* count, Count&& n, Fill&& fill) {
-  if (const interplay_status s = checkHandle(what, e); s != INTERPLAY_OK) return s;
-  return guarded(what, [&] {
-    const interplay_status s = checkBuffer(what, out, capacity, count, n());
-    if (s != INTERPLAY_OK || out == nullptr) return s;
-    fill(out);
-    return INTERPLAY_OK;
-  });
+// Copies one of the engine's tables into a caller buffer (size-query pattern).
+template <class T>
+interplay_status copyOut(const char* what, const std::vector<T>& table, T* out, std::size_t capacity,
+                         std::size_t* count) {
+  const interplay_status s = checkBuffer(what, out, capacity, count, table.size());
+  if (s == INTERPLAY_OK && out != nullptr) std::copy(table.begin(), table.end(), out);
+  return s;
 }
 
-const interplay::ScenePrediction* predictionOf(const interplay_engine* e) {
-  return e->prediction ? &*e->prediction : nullptr;
+// The same for a table of the engine, after checking the handle (`table` is only read then).
+template <class T, class Table>
+interplay_status readInto(const char* what, const interplay_engine* e, Table&& table, T* out, std::size_t capacity,
+                          std::size_t* count) {
+  if (const interplay_status s = checkHandle(what, e); s != INTERPLAY_OK) return s;
+  return copyOut(what, table(), out, capacity, count);
 }
 
 interplay_status create(const char* what, const char* map, const char* config, bool config_is_file,
@@ -157,7 +201,7 @@ interplay_status interplay_update(interplay_engine* engine, double t_s, const in
       }
     }
     engine->engine.update(t_s, z);
-    engine->intentions = engine->engine.intentions();
+    engine->readIntentions();
     return INTERPLAY_OK;
   });
 }
@@ -166,108 +210,47 @@ interplay_status interplay_remove(interplay_engine* engine, int64_t id) {
   if (const interplay_status s = checkHandle("interplay_remove", engine); s != INTERPLAY_OK) return s;
   return guarded("interplay_remove", [&] {
     engine->engine.remove(id);
-    engine->intentions = engine->engine.intentions();
+    engine->readIntentions();
     return INTERPLAY_OK;
   });
 }
 
 interplay_status interplay_intentions(const interplay_engine* engine, interplay_intention* out, size_t capacity,
                                       size_t* count) {
-  return readInto(
-      "interplay_intentions", engine, out, capacity, count, [&] { return engine->intentions.size(); },
-      [&](interplay_intention* o) {
-        for (const auto& it : engine->intentions)
-          *o++ = {it.id, it.on_map ? 1 : 0, it.mean_x, it.mean_y, it.mean_theta, it.mean_v, it.routes.size(),
-                  it.maneuvers.size()};
-      });
+  return readInto("interplay_intentions", engine, [&]() -> auto& { return engine->agents; }, out, capacity, count);
 }
 
 interplay_status interplay_routes(const interplay_engine* engine, interplay_route* out, size_t capacity, size_t* count) {
-  return readInto(
-      "interplay_routes", engine, out, capacity, count,
-      [&] {
-        std::size_t n = 0;
-        for (const auto& it : engine->intentions) n += it.routes.size();
-        return n;
-      },
-      [&](interplay_route* o) {
-        std::size_t offset = 0;
-        for (const auto& it : engine->intentions)
-          for (std::size_t k = 0; k < it.routes.size(); ++k) {
-            *o++ = {it.id, k, it.routes[k].probability, offset, it.routes[k].lanes.size()};
-            offset += it.routes[k].lanes.size();
-          }
-      });
+  return readInto("interplay_routes", engine, [&]() -> auto& { return engine->routes; }, out, capacity, count);
 }
 
 interplay_status interplay_route_lanes(const interplay_engine* engine, int64_t* out, size_t capacity, size_t* count) {
-  return readInto(
-      "interplay_route_lanes", engine, out, capacity, count,
-      [&] {
-        std::size_t n = 0;
-        for (const auto& it : engine->intentions)
-          for (const auto& r : it.routes) n += r.lanes.size();
-        return n;
-      },
-      [&](int64_t* o) {
-        for (const auto& it : engine->intentions)
-          for (const auto& r : it.routes)
-            for (interplay::LaneId l : r.lanes) *o++ = l;
-      });
+  return readInto("interplay_route_lanes", engine, [&]() -> auto& { return engine->lanes; }, out, capacity, count);
 }
 
 interplay_status interplay_maneuvers(const interplay_engine* engine, interplay_maneuver* out, size_t capacity,
                                      size_t* count) {
-  return readInto(
-      "interplay_maneuvers", engine, out, capacity, count,
-      [&] {
-        std::size_t n = 0;
-        for (const auto& it : engine->intentions) n += it.maneuvers.size();
-        return n;
-      },
-      [&](interplay_maneuver* o) {
-        std::size_t offset = 0;
-        for (const auto& it : engine->intentions)
-          for (const auto& m : it.maneuvers) {
-            *o++ = {it.id, m.probability, offset, m.orders.size()};
-            offset += m.orders.size();
-          }
-      });
+  return readInto("interplay_maneuvers", engine, [&]() -> auto& { return engine->maneuvers; }, out, capacity, count);
 }
 
 interplay_status interplay_maneuver_orders(const interplay_engine* engine, interplay_passing_order* out,
                                            size_t capacity, size_t* count) {
-  return readInto(
-      "interplay_maneuver_orders", engine, out, capacity, count,
-      [&] {
-        std::size_t n = 0;
-        for (const auto& it : engine->intentions)
-          for (const auto& m : it.maneuvers) n += m.orders.size();
-        return n;
-      },
-      [&](interplay_passing_order* o) {
-        for (const auto& it : engine->intentions)
-          for (const auto& m : it.maneuvers)
-            for (const auto& p : m.orders) *o++ = {p.other, p.before ? 1 : 0};
-      });
+  return readInto("interplay_maneuver_orders", engine, [&]() -> auto& { return engine->orders; }, out, capacity,
+                  count);
 }
 
 interplay_status interplay_route_probabilities(const interplay_engine* engine, int64_t id, double* out,
                                                size_t capacity, size_t* count) {
   const char* what = "interplay_route_probabilities";
   if (const interplay_status s = checkHandle(what, engine); s != INTERPLAY_OK) return s;
-  const interplay::AgentIntention* agent = nullptr;
   for (const auto& it : engine->intentions)
-    if (it.id == id) agent = &it;
-  if (agent == nullptr) {
-    if (count != nullptr) *count = 0;
-    return fail(INTERPLAY_INPUT_ERROR, std::string(what) + ": agent " + std::to_string(id) + " is not tracked");
-  }
-  return readInto(
-      what, engine, out, capacity, count, [&] { return agent->routes.size(); },
-      [&](double* o) {
-        for (const auto& r : agent->routes) *o++ = r.probability;
-      });
+    if (it.id == id) {
+      std::vector<double> p;
+      for (const auto& r : it.routes) p.push_back(r.probability);
+      return guarded(what, [&] { return copyOut(what, p, out, capacity, count); });
+    }
+  if (count != nullptr) *count = 0;
+  return fail(INTERPLAY_INPUT_ERROR, std::string(what) + ": agent " + std::to_string(id) + " is not tracked");
 }
 
 interplay_status interplay_predict(interplay_engine* engine, double horizon_s, double min_probability,
@@ -278,7 +261,7 @@ interplay_status interplay_predict(interplay_engine* engine, double horizon_s, d
     o.horizon_s = horizon_s;
     o.min_probability = min_probability;
     o.max_combinations = max_combinations;
-    engine->prediction = engine->engine.predict(o);
+    engine->readPrediction(engine->engine.predict(o));
     return INTERPLAY_OK;
   });
 }
@@ -287,47 +270,16 @@ interplay_status interplay_prediction_modes(const interplay_engine* engine, inte
                                             size_t* count) {
   const char* what = "interplay_prediction_modes";
   if (const interplay_status s = checkHandle(what, engine); s != INTERPLAY_OK) return s;
-  const interplay::ScenePrediction* p = predictionOf(engine);
-  if (p == nullptr) return fail(INTERPLAY_NO_RESULT, std::string(what) + ": no prediction yet (call interplay_predict)");
-  return readInto(
-      what, engine, out, capacity, count,
-      [&] {
-        std::size_t n = 0;
-        for (const auto& a : p->agents) n += a.modes.size();
-        return n;
-      },
-      [&](interplay_mode* o) {
-        std::size_t offset = 0;
-        for (const auto& a : p->agents)
-          for (const auto& m : a.modes) {
-            *o++ = {a.id, m.probability, offset, m.points.size(), m.left_map ? 1 : 0};
-            offset += m.points.size();
-          }
-      });
+  if (!engine->predicted) return fail(INTERPLAY_NO_RESULT, std::string(what) + ": no prediction yet (call interplay_predict)");
+  return copyOut(what, engine->modes, out, capacity, count);
 }
 
 interplay_status interplay_prediction_points(const interplay_engine* engine, interplay_point* out, size_t capacity,
                                              size_t* count) {
   const char* what = "interplay_prediction_points";
   if (const interplay_status s = checkHandle(what, engine); s != INTERPLAY_OK) return s;
-  const interplay::ScenePrediction* p = predictionOf(engine);
-  if (p == nullptr) return fail(INTERPLAY_NO_RESULT, std::string(what) + ": no prediction yet (call interplay_predict)");
-  return readInto(
-      what, engine, out, capacity, count,
-      [&] {
-        std::size_t n = 0;
-        for (const auto& a : p->agents)
-          for (const auto& m : a.modes) n += m.points.size();
-        return n;
-      },
-      [&](interplay_point* o) {
-        for (const auto& a : p->agents)
-          for (const auto& m : a.modes)
-            for (std::size_t k = 0; k < m.points.size(); ++k) {
-              const auto& q = m.points[k];
-              *o++ = {q.t_s, q.x, q.y, q.theta, q.v, k < m.sigma_m.size() ? m.sigma_m[k] : 0.0};
-            }
-      });
+  if (!engine->predicted) return fail(INTERPLAY_NO_RESULT, std::string(what) + ": no prediction yet (call interplay_predict)");
+  return copyOut(what, engine->points, out, capacity, count);
 }
 
 interplay_status interplay_diagnostics_get(const interplay_engine* engine, interplay_diagnostics* out) {

@@ -1,7 +1,7 @@
 """Replays an INTERACTION track file through the interplay Python module and prints the route
 probabilities of one vehicle (the README's Python example, as a program).
 
-    PYTHONPATH=build/python /usr/bin/python3 python/tests/replay_interaction.py MAP.osm TRACKS.csv [SECONDS]
+    PYTHONPATH=build/python /usr/bin/python3 python/tests/replay_interaction.py MAP.osm TRACKS.csv [SECONDS [VEHICLE]]
 """
 import sys
 
@@ -37,4 +37,5 @@ def replay(map_path, tracks_path, seconds=10.0, particles=1000, vehicle=None, ve
 if __name__ == "__main__":
     if len(sys.argv) < 3:
         sys.exit(__doc__)
-    replay(sys.argv[1], sys.argv[2], seconds=float(sys.argv[3]) if len(sys.argv) > 3 else 10.0, verbose=True)
+    replay(sys.argv[1], sys.argv[2], seconds=float(sys.argv[3]) if len(sys.argv) > 3 else 10.0,
+           vehicle=int(sys.argv[4]) if len(sys.argv) > 4 else None, verbose=True)
