@@ -29,6 +29,8 @@ class ScenePredictor : public Predictor {
   ScenePrediction predict(const PredictOptions& options) const override;
 
   const SceneFilter& filter() const { return filter_; }
+  /// See SceneFilter::setParticleCount.
+  void setParticleCount(std::size_t particles) { filter_.setParticleCount(particles); }
 
  private:
   std::shared_ptr<const Map> map_;
