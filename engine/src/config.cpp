@@ -46,6 +46,7 @@ void forEachTopLevelScalar(Target& c, Visit&& visit) {
 template <class Target, class Visit>
 void forEachActionField(Target& a, Visit&& visit) {
   visit("dt_s", a.dt_s);
+  visit("curvature_window_m", a.curvature_window_m);
   visit("idm_min_gap_m", a.idm_min_gap_m);
   visit("idm_time_headway_s", a.idm_time_headway_s);
   visit("idm_accel_mps2", a.idm_accel_mps2);
@@ -344,6 +345,7 @@ void validateWith(const FilterConfig& c, const Checker& check) {
 
   const kernels::ActionParams& a = c.action;
   check.positive(a.dt_s, "/action/dt_s");
+  check.positive(a.curvature_window_m, "/action/curvature_window_m");
   check.nonNegative(a.idm_min_gap_m, "/action/idm_min_gap_m");
   check.nonNegative(a.idm_time_headway_s, "/action/idm_time_headway_s");
   check.positive(a.idm_accel_mps2, "/action/idm_accel_mps2");

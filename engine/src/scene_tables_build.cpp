@@ -9,7 +9,6 @@ namespace interplay::detail {
 
 namespace {
 
-constexpr double kCurvatureWindow_m = 3.0;  // heading change over this window gives the curvature
 constexpr double kCurvatureStep_m = 1.0;
 constexpr double kYieldReach_m = 15.0;      // a stop/yield line this far before an area is where one waits
 
@@ -34,7 +33,7 @@ kernels::RouteProfile makeRouteProfile(const Map& map, const Route& route, const
     p.limit_v.push_back(v);
   }
   // Curvature from the heading change over a window, which is robust to small kinks at lane joints.
-  const double half = 0.5 * kCurvatureWindow_m;
+  const double half = 0.5 * params.curvature_window_m;
   for (double x = 0.0; x <= route.length(); x += kCurvatureStep_m) {
     const double h0 = route.path.headingAt(std::max(0.0, x - half));
     const double h1 = route.path.headingAt(std::min(route.length(), x + half));

@@ -17,6 +17,9 @@ struct ActionParams {
   double idm_brake_mps2 = -0.5;        ///< b_d (negative)
   double idm_delta = 4.0;              ///< delta
   double lat_accel_max_mps2 = 2.0;     ///< a_lat^max
+  /// Curvature for the curve speed: the heading change over this window of route arc length, so
+  /// that kinks at the joints of hand-drawn lanes do not read as sharp curves (not in the paper).
+  double curvature_window_m = 3.0;
   double accel_min_mps2 = -8.0;        ///< a_vd^min (not in the paper: a hard braking limit)
   double accel_max_mps2 = 4.0;         ///< a_vd^max (not in the paper)
   double conflict_time_gap_s = 1.0;    ///< minimum time gap kept at a conflict area (not in the paper)
