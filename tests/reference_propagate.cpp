@@ -34,11 +34,12 @@ kernels::ActionBounds referenceBounds(const ParticleStore& in, const ReferenceSc
   for (LaneIndex l : r.lanes) v_max = std::max(v_max, map.lane(l).speed_limit_mps);
   for (double x = 0.0; x <= r.length(); x += 1.0) {
     if (x < s) continue;
-    const double lo = std::max(0.0, x - 1.5), hi = std::min(r.length(), x + 1.5);
+    const double lo = std::max(0.0, x - 0.5 * ap.curvature_window_m), hi = std::min(r.length(), x + 0.5 * ap.curvature_window_m);
     const double kappa = std::abs(wrapAngle(r.path.headingAt(hi) - r.path.headingAt(lo))) / (hi - lo);
     const double v_rho = curvatureSpeed(kappa, ap);
     if (v_rho < v_max) b.curvature = std::min(b.curvature, reachSpeedAtDistance(v, v_rho, x - s, ap));
   }
+  if (ap.curve_brake_max_mps2 > 0.0) b.curvature = std::max(b.curvature, -ap.curve_brake_max_mps2);
   for (const RouteStop& st : r.stops) {
     const double d = st.s_m - s - half;
     if (st.must_stop && d > ap.stopped_distance_m) b.stop = std::min(b.stop, idmAcceleration(v, v_lim, d, 0.0, ap));

@@ -66,6 +66,7 @@ void expectSame(const FilterConfig& a, const FilterConfig& b) {
   EXPECT_EQ(x.stopped_speed_mps, y.stopped_speed_mps);
   EXPECT_EQ(x.stopped_distance_m, y.stopped_distance_m);
   EXPECT_EQ(x.curvature_window_m, y.curvature_window_m);
+  EXPECT_EQ(x.curve_brake_max_mps2, y.curve_brake_max_mps2);
   EXPECT_EQ(x.interactions, y.interactions);
   for (const auto& [s, t] :
        {std::pair{a.process_noise, b.process_noise}, std::pair{a.measurement_noise, b.measurement_noise},
@@ -110,6 +111,7 @@ FilterConfig everythingChanged() {
   a.stopped_speed_mps = 0.4;
   a.stopped_distance_m = 2.0;
   a.curvature_window_m = 7.0;
+  a.curve_brake_max_mps2 = 2.5;
   a.interactions = true;
   c.process_noise = {0.4, 0.45, 0.06, 1.4};
   c.measurement_noise = {1.0, 1.5, 0.2, 2.0};
@@ -254,7 +256,7 @@ TEST(Config, RoundTripOfAModifiedConfiguration) {
 TEST(Config, ToJsonWritesEveryKey) {
   const nlohmann::json j = nlohmann::json::parse(toJson(FilterConfig{}));
   EXPECT_EQ(j.size(), 1u + 11u + 1u + 3u);  // preset, 11 scalars, action, 3 sigma groups
-  EXPECT_EQ(j.at("action").size(), 20u);
+  EXPECT_EQ(j.at("action").size(), 21u);
   for (const char* group : {"process_noise", "measurement_noise", "initial_noise"}) {
     EXPECT_EQ(j.at(group).size(), 4u) << group;
     for (const char* key : {"x_m", "y_m", "theta_rad", "v_mps"}) EXPECT_TRUE(j.at(group).contains(key));

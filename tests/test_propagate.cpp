@@ -28,7 +28,8 @@ struct Scene {
   ParticleStore store;
   PropagateParams params;
 
-  explicit Scene(std::size_t particles, bool interactions = true) {
+  explicit Scene(std::size_t particles, bool interactions = true, double curvature_window_m = 3.0,
+                 double curve_brake_max_mps2 = 0.0) {
     const std::vector<std::array<double, 4>> z{{1.75, -20.0, std::numbers::pi / 2, 8.0},
                                                {-25.0, -1.75, 0.0, 10.0},
                                                {30.0, 1.75, std::numbers::pi, 9.0}};
@@ -39,6 +40,8 @@ struct Scene {
     }
     for (auto& r : routes) slots.push_back({true, 4.5, &r});
     params.action.interactions = interactions;
+    params.action.curvature_window_m = curvature_window_m;
+    params.action.curve_brake_max_mps2 = curve_brake_max_mps2;
     params.seed = 7;
     params.step = 3;
     tables = detail::buildSceneTables(map, slots, params.action);
@@ -89,6 +92,21 @@ TEST(Propagate, ActionBoundsAgreeWithTheScalarReference) {
       bounded += fast.conflict_max < kInf || fast.conflict_min > -kInf;
     }
   EXPECT_GT(bounded, 20u) << "the scene must exercise the conflict bounds";
+}
+
+TEST(Propagate, CurveOptionsAgreeWithTheScalarReference) {
+  // A wider curvature window and a limit on curve braking: the kernel and the reference agree, and
+  // the limit is felt (some particle's curve bound sits at it).
+  Scene sc(128, true, 8.0, 1.0);
+  std::size_t limited = 0;
+  for (std::size_t n = 0; n < 128; ++n)
+    for (std::size_t i = 0; i < 3; ++i) {
+      const ActionBounds fast = actionBounds(sc.store, sc.tables, sc.params, i, n);
+      expectBoundsEqual(fast, test::referenceBounds(sc.store, sc.ref, sc.params, i, n), "particle " + std::to_string(n));
+      EXPECT_GE(fast.curvature, -1.0);
+      limited += fast.curvature == -1.0;
+    }
+  EXPECT_GT(limited, 0u);
 }
 
 TEST(Propagate, TransitionAgreesWithTheScalarReference) {

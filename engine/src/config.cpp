@@ -47,6 +47,7 @@ template <class Target, class Visit>
 void forEachActionField(Target& a, Visit&& visit) {
   visit("dt_s", a.dt_s);
   visit("curvature_window_m", a.curvature_window_m);
+  visit("curve_brake_max_mps2", a.curve_brake_max_mps2);
   visit("idm_min_gap_m", a.idm_min_gap_m);
   visit("idm_time_headway_s", a.idm_time_headway_s);
   visit("idm_accel_mps2", a.idm_accel_mps2);
@@ -346,6 +347,7 @@ void validateWith(const FilterConfig& c, const Checker& check) {
   const kernels::ActionParams& a = c.action;
   check.positive(a.dt_s, "/action/dt_s");
   check.positive(a.curvature_window_m, "/action/curvature_window_m");
+  check.nonNegative(a.curve_brake_max_mps2, "/action/curve_brake_max_mps2");
   check.nonNegative(a.idm_min_gap_m, "/action/idm_min_gap_m");
   check.nonNegative(a.idm_time_headway_s, "/action/idm_time_headway_s");
   check.positive(a.idm_accel_mps2, "/action/idm_accel_mps2");

@@ -98,6 +98,7 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
       b.speed_limit = std::min(b.speed_limit, reachSpeedAtDistance(v, r.limit_v[m], r.limit_s[m] - front, ap));
 
   b.curvature = curvatureBound(r, v, s, ap);
+  if (ap.curve_brake_max_mps2 > 0.0) b.curvature = std::max(b.curvature, -ap.curve_brake_max_mps2);
 
   // A stop line binds until the vehicle has come slowly to within stopped_distance of it (memoryless:
   // IDM towards a standing obstacle settles about d_d before it, inside that distance).

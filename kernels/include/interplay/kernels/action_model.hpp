@@ -20,6 +20,10 @@ struct ActionParams {
   /// Curvature for the curve speed: the heading change over this window of route arc length, so
   /// that kinks at the joints of hand-drawn lanes do not read as sharp curves (not in the paper).
   double curvature_window_m = 3.0;
+  /// The curve-speed influence asks for at most this much braking (m/s^2, positive; 0 = no limit,
+  /// the paper): a driver already in a curve faster than v_rho eases off instead of braking to
+  /// v_rho within one step (not in the paper).
+  double curve_brake_max_mps2 = 0.0;
   double accel_min_mps2 = -8.0;        ///< a_vd^min (not in the paper: a hard braking limit)
   double accel_max_mps2 = 4.0;         ///< a_vd^max (not in the paper)
   double conflict_time_gap_s = 1.0;    ///< minimum time gap kept at a conflict area (not in the paper)
