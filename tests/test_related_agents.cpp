@@ -132,3 +132,18 @@ TEST(RelatedAgents, CurvatureSuffixMinimumEqualsTheScanOfEveryPointAhead) {
   }
   EXPECT_GT(curved, 200u);
 }
+
+TEST(RelatedAgents, SegmentIndexEqualsTheBinarySearch) {
+  RandomScene sc(6, 1, 4);
+  RandomStream rng(6, RandomPurpose::Initialise, 0, 0, 0);
+  for (const RouteProfile& r : sc.tables.routes) {
+    ASSERT_FALSE(r.seg_at_m.empty());
+    RouteProfile plain = r;
+    plain.seg_at_m.clear();
+    for (int trial = 0; trial < 500; ++trial) {
+      const double s = trial < 20 ? r.ps[static_cast<std::size_t>(trial) % r.ps.size()]  // exactly on vertices
+                                  : -3.0 + rng.uniform() * (r.length + 6.0);
+      EXPECT_EQ(profileSegmentAt(r, s), profileSegmentAt(plain, s)) << s;
+    }
+  }
+}

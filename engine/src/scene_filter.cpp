@@ -74,8 +74,15 @@ struct SceneFilter::Impl {
   FilterDiagnostics diag;
   std::vector<std::uint32_t> ancestors;
   std::vector<AgentIntention> intentions;
-  std::vector<Combination> combinations;
+  std::vector<Combination> combinations;             // built on demand from the groups below
   std::vector<CombinationState> combination_states;
+  bool combinations_ready = true;
+  // The joint groups of the last computeIntentions: per particle its key (3 words per agent) and
+  // hash; groups as lists of particle indices; per group the moments and probability; the order.
+  std::vector<std::uint64_t> joint_keys, joint_hash;
+  std::vector<std::uint32_t> joint_members, joint_group_begin, joint_order;
+  std::vector<double> joint_sums, joint_prob;
+  std::vector<double> cos_theta, sin_theta;  // per store entry, computed once per computeIntentions
 
   Impl(std::shared_ptr<const Map> m, FilterConfig c)
       : map(std::move(m)), cfg(std::move(c)),
@@ -547,9 +554,16 @@ struct SceneFilter::Impl {
 
   void computeIntentions() {
     intentions.clear();
-    combinations.clear();
     std::vector<double> w(N());
     for (std::size_t n = 0; n < N(); ++n) w[n] = std::exp(store.log_weight[n]);
+    cos_theta.resize(store.theta.size());
+    sin_theta.resize(store.theta.size());
+    for (const AgentTrack& a : agents)
+      for (std::size_t n = 0; n < N(); ++n) {
+        const std::size_t idx = store.at(a.slot, n);
+        cos_theta[idx] = std::cos(store.theta[idx]);
+        sin_theta[idx] = std::sin(store.theta[idx]);
+      }
     for (const AgentTrack& a : agents) {
       AgentIntention it;
       it.id = a.id;
@@ -568,8 +582,8 @@ struct SceneFilter::Impl {
         man[{mask, store.maneuver[idx] & mask}] += w[n];
         sx += w[n] * store.x[idx];
         sy += w[n] * store.y[idx];
-        sc += w[n] * std::cos(store.theta[idx]);
-        ss += w[n] * std::sin(store.theta[idx]);
+        sc += w[n] * cos_theta[idx];
+        ss += w[n] * sin_theta[idx];
         sv += w[n] * store.v[idx];
       }
       for (std::size_t k = 0; k < a.routes.size(); ++k) {
@@ -587,15 +601,18 @@ struct SceneFilter::Impl {
       it.mean_v = sv;
       intentions.push_back(std::move(it));
     }
-    struct Sums {
-      double w = 0.0;
-      std::vector<double> m;  // per agent: w, wx, wy, wcos, wsin, wv, ws, wx2, wy2, wv2
-    };
-    constexpr std::size_t kS = 10;
-    std::map<std::vector<std::uint64_t>, Sums> joint;
-    std::vector<std::uint64_t> key(3 * agents.size());
-    for (std::size_t n = 0; n < N(); ++n) {
-      for (std::size_t q = 0; q < agents.size(); ++q) {
+    // The joint P(R, M) (eq. 1) and each combination's weighted moments. Particles are grouped by
+    // their key (route, relevant mask, orders per agent) through a hash sort, not a map of vectors
+    // (which allocated per combination: most of the step's time once K and N are large). Sums run
+    // over each group's particles in index order and the groups are ordered by key, then stably by
+    // probability, exactly as the map did, so the result is unchanged.
+    const std::size_t A = agents.size(), W3 = 3 * A, n_total = N();
+    joint_keys.resize(n_total * W3);
+    joint_hash.resize(n_total);
+    for (std::size_t n = 0; n < n_total; ++n) {
+      std::uint64_t* key = &joint_keys[n * W3];
+      std::uint64_t h = 0x9e3779b97f4a7c15ull;
+      for (std::size_t q = 0; q < A; ++q) {
         const AgentTrack& a = agents[q];
         const std::size_t idx = store.at(a.slot, n);
         const std::uint16_t k = store.route[idx];
@@ -603,32 +620,99 @@ struct SceneFilter::Impl {
         key[3 * q] = k;
         key[3 * q + 1] = mask;
         key[3 * q + 2] = store.maneuver[idx] & mask;
+        for (std::size_t e = 0; e < 3; ++e) {
+          h ^= key[3 * q + e] + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+          h *= 0xff51afd7ed558ccdull;
+        }
       }
-      Sums& acc = joint[key];
-      if (acc.m.empty()) acc.m.assign(kS * agents.size(), 0.0);
-      acc.w += w[n];
-      for (std::size_t q = 0; q < agents.size(); ++q) {
-        const std::size_t idx = store.at(agents[q].slot, n);
-        double* m = &acc.m[kS * q];
-        const double x = store.x[idx], y = store.y[idx], v = store.v[idx];
-        m[0] += w[n];
-        m[1] += w[n] * x;
-        m[2] += w[n] * y;
-        m[3] += w[n] * std::cos(store.theta[idx]);
-        m[4] += w[n] * std::sin(store.theta[idx]);
-        m[5] += w[n] * v;
-        m[6] += w[n] * store.route_s[idx];
-        m[7] += w[n] * x * x;
-        m[8] += w[n] * y * y;
-        m[9] += w[n] * v * v;
+      joint_hash[n] = h;
+    }
+    auto keyOf = [&](std::size_t n) { return std::span<const std::uint64_t>(&joint_keys[n * W3], W3); };
+    auto sameKey = [&](std::size_t a, std::size_t b) {
+      return std::equal(&joint_keys[a * W3], &joint_keys[a * W3] + W3, &joint_keys[b * W3]);
+    };
+    std::vector<std::uint32_t> by_hash(n_total);
+    for (std::size_t n = 0; n < n_total; ++n) by_hash[n] = static_cast<std::uint32_t>(n);
+    std::sort(by_hash.begin(), by_hash.end(), [&](std::uint32_t a, std::uint32_t b) {
+      return joint_hash[a] != joint_hash[b] ? joint_hash[a] < joint_hash[b] : a < b;
+    });
+    // Groups: particle lists (ascending), split within equal-hash runs by the full key.
+    joint_members.clear();
+    joint_group_begin.clear();
+    std::vector<std::uint32_t> rest;
+    for (std::size_t r0 = 0; r0 < n_total;) {
+      std::size_t r1 = r0 + 1;
+      while (r1 < n_total && joint_hash[by_hash[r1]] == joint_hash[by_hash[r0]]) ++r1;
+      rest.assign(by_hash.begin() + static_cast<std::ptrdiff_t>(r0), by_hash.begin() + static_cast<std::ptrdiff_t>(r1));
+      while (!rest.empty()) {
+        const std::uint32_t lead = rest.front();
+        joint_group_begin.push_back(static_cast<std::uint32_t>(joint_members.size()));
+        std::size_t kept = 0;
+        for (std::uint32_t n : rest) {
+          if (sameKey(n, lead)) joint_members.push_back(n);
+          else rest[kept++] = n;
+        }
+        rest.resize(kept);
+      }
+      r0 = r1;
+    }
+    const std::size_t G = joint_group_begin.size();
+    joint_group_begin.push_back(static_cast<std::uint32_t>(joint_members.size()));
+    constexpr std::size_t kS = 10;  // per agent: w, wx, wy, wcos, wsin, wv, ws, wx2, wy2, wv2
+    joint_sums.assign(G * kS * A, 0.0);
+    joint_prob.assign(G, 0.0);
+    for (std::size_t g = 0; g < G; ++g) {
+      double* sums = &joint_sums[g * kS * A];
+      for (std::uint32_t e = joint_group_begin[g]; e < joint_group_begin[g + 1]; ++e) {
+        const std::size_t n = joint_members[e];
+        joint_prob[g] += w[n];
+        for (std::size_t q = 0; q < A; ++q) {
+          const std::size_t idx = store.at(agents[q].slot, n);
+          double* m = sums + kS * q;
+          const double x = store.x[idx], y = store.y[idx], v = store.v[idx];
+          m[0] += w[n];
+          m[1] += w[n] * x;
+          m[2] += w[n] * y;
+          m[3] += w[n] * cos_theta[idx];
+          m[4] += w[n] * sin_theta[idx];
+          m[5] += w[n] * v;
+          m[6] += w[n] * store.route_s[idx];
+          m[7] += w[n] * x * x;
+          m[8] += w[n] * y * y;
+          m[9] += w[n] * v * v;
+        }
       }
     }
+    // Key order (what the map iterated), then most probable first; ties keep the key order.
+    joint_order.resize(G);
+    for (std::size_t g = 0; g < G; ++g) joint_order[g] = static_cast<std::uint32_t>(g);
+    std::sort(joint_order.begin(), joint_order.end(), [&](std::uint32_t a, std::uint32_t b) {
+      const auto ka = keyOf(joint_members[joint_group_begin[a]]), kb = keyOf(joint_members[joint_group_begin[b]]);
+      return std::lexicographical_compare(ka.begin(), ka.end(), kb.begin(), kb.end());
+    });
+    std::stable_sort(joint_order.begin(), joint_order.end(),
+                     [&](std::uint32_t a, std::uint32_t b) { return joint_prob[a] > joint_prob[b]; });
+    combinations_ready = false;
+  }
+
+  // Builds combinations / combination_states from the groups on first use after an update (most
+  // callers of update() never read them, and with many agents they are large).
+  void materialiseCombinations() {
+    if (combinations_ready) return;
+    combinations_ready = true;
+    combinations.clear();
     combination_states.clear();
-    for (const auto& [k, acc] : joint) {
+    constexpr std::size_t kS = 10;
+    const std::size_t A = agents.size(), W3 = 3 * A;
+    combinations.reserve(joint_order.size());
+    combination_states.reserve(joint_order.size());
+    for (std::uint32_t g : joint_order) {
+      const std::uint64_t* k = &joint_keys[joint_members[joint_group_begin[g]] * W3];
+      const double* sums = &joint_sums[g * kS * A];
       Combination c;
       CombinationState cs;
-      c.probability = cs.probability = acc.w;
-      for (std::size_t q = 0; q < agents.size(); ++q) {
+      c.probability = cs.probability = joint_prob[g];
+      for (std::size_t q = 0; q < A; ++q) {
         Combination::Part part;
         part.agent = agents[q].id;
         part.route = k[3 * q] == ParticleStore::kNoRoute ? -1 : static_cast<int>(k[3 * q]);
@@ -639,7 +723,7 @@ struct SceneFilter::Impl {
         st.route = part.route;
         st.mask = k[3 * q + 1];
         st.bits = k[3 * q + 2];
-        const double* m = &acc.m[kS * q];
+        const double* m = sums + kS * q;
         const double W = m[0] > 0.0 ? m[0] : 1.0;
         st.x = m[1] / W;
         st.y = m[2] / W;
@@ -654,19 +738,6 @@ struct SceneFilter::Impl {
       combinations.push_back(std::move(c));
       combination_states.push_back(std::move(cs));
     }
-    // Most probable first; ties keep the key order, so the result is deterministic.
-    std::vector<std::size_t> order(combinations.size());
-    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::stable_sort(order.begin(), order.end(),
-                     [&](std::size_t x, std::size_t y) { return combinations[x].probability > combinations[y].probability; });
-    std::vector<Combination> sorted;
-    std::vector<CombinationState> sorted_states;
-    for (std::size_t i : order) {
-      sorted.push_back(std::move(combinations[i]));
-      sorted_states.push_back(std::move(combination_states[i]));
-    }
-    combinations = std::move(sorted);
-    combination_states = std::move(sorted_states);
   }
 };
 
@@ -698,8 +769,14 @@ void SceneFilter::remove(AgentId id) {
   impl_->computeIntentions();
 }
 std::vector<AgentIntention> SceneFilter::intentions() const { return impl_->intentions; }
-std::vector<Combination> SceneFilter::combinations() const { return impl_->combinations; }
-const std::vector<CombinationState>& SceneFilter::combinationStates() const { return impl_->combination_states; }
+std::vector<Combination> SceneFilter::combinations() const {
+  impl_->materialiseCombinations();
+  return impl_->combinations;
+}
+const std::vector<CombinationState>& SceneFilter::combinationStates() const {
+  impl_->materialiseCombinations();
+  return impl_->combination_states;
+}
 double SceneFilter::time() const {
   if (!impl_->initialised) throw InputError("SceneFilter: no update yet (predictions need a first update)");
   return impl_->t_last;

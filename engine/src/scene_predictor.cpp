@@ -109,19 +109,37 @@ ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
   // Rollout tables: every route hypothesis extended far enough for the horizon.
   const kernels::ParticleStore& particles = filter_.particles();
   const std::size_t K = particles.agents();
-  std::vector<std::vector<Route>> extended(K);
-  std::vector<detail::SlotRoutes> slots(K);
+  // The extension lengths are rounded up to 10 m so that the tables can be reused from one
+  // prediction to the next while the route sets stay the same (they only change at new lanes).
+  std::vector<double> key{static_cast<double>(K)};
+  std::vector<double> min_length(K, 0.0);
   for (const AgentIntention& it : intentions) {
     const std::size_t slot = filter_.slot(it.id);
     double v_max = it.mean_v;
     for (const Route& r : filter_.routes(it.id)) {
       for (LaneIndex l : r.lanes) v_max = std::max(v_max, map_->lane(l).speed_limit_mps);
     }
-    for (const Route& r : filter_.routes(it.id))
-      extended[slot].push_back(extendRoute(*map_, r, r.start_s_m + 80.0 + 1.2 * v_max * out.horizon_s));
-    slots[slot] = {true, filter_.tables().length_m[slot], &extended[slot]};
+    min_length[slot] = 10.0 * std::ceil((80.0 + 1.2 * v_max * out.horizon_s) / 10.0);
+    key.insert(key.end(), {-1.0, static_cast<double>(slot), min_length[slot], filter_.tables().length_m[slot]});
+    for (const Route& r : filter_.routes(it.id)) {
+      key.push_back(-2.0);
+      key.push_back(r.start_s_m);
+      for (LaneIndex l : r.lanes) key.push_back(static_cast<double>(l));
+    }
   }
-  const kernels::SceneTables tables = detail::buildSceneTables(*map_, slots, cfg.action);
+  if (!rollout_tables_ || key != rollout_key_) {
+    std::vector<std::vector<Route>> extended(K);
+    std::vector<detail::SlotRoutes> slots(K);
+    for (const AgentIntention& it : intentions) {
+      const std::size_t slot = filter_.slot(it.id);
+      for (const Route& r : filter_.routes(it.id))
+        extended[slot].push_back(extendRoute(*map_, r, r.start_s_m + min_length[slot]));
+      slots[slot] = {true, filter_.tables().length_m[slot], &extended[slot]};
+    }
+    rollout_tables_ = std::make_shared<const kernels::SceneTables>(detail::buildSceneTables(*map_, slots, cfg.action));
+    rollout_key_ = std::move(key);
+  }
+  const kernels::SceneTables& tables = *rollout_tables_;
 
   kernels::PropagateParams pp;
   pp.action = cfg.action;

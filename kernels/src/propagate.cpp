@@ -15,11 +15,6 @@ namespace {
 
 
 
-std::size_t segmentAt(const std::vector<double>& ps, double s) {
-  const auto it = std::upper_bound(ps.begin(), ps.end(), s);
-  const auto i = static_cast<std::size_t>(it - ps.begin());
-  return std::min(i == 0 ? 0 : i - 1, ps.size() - 2);
-}
 
 double speedLimitAt(const RouteProfile& r, double s) {
   const auto it = std::upper_bound(r.limit_s.begin(), r.limit_s.end(), s);
@@ -37,7 +32,7 @@ double wrap(double a) {
 // Position only (no heading, so no atan2) at arc length s: the pure-pursuit target.
 void profilePositionAt(const RouteProfile& r, double s, double& x, double& y) {
   const double sc = std::clamp(s, 0.0, r.ps.back());
-  const std::size_t i = segmentAt(r.ps, sc);
+  const std::size_t i = profileSegmentAt(r, sc);
   const double len = r.ps[i + 1] - r.ps[i];
   const double t = len > 0.0 ? (sc - r.ps[i]) / len : 0.0;
   x = r.px[i] + t * (r.px[i + 1] - r.px[i]);
@@ -50,7 +45,7 @@ constexpr std::size_t kGrain = 64;
 
 ProfilePoint profilePointAt(const RouteProfile& r, double s) {
   const double sc = std::clamp(s, 0.0, r.ps.back());
-  const std::size_t i = segmentAt(r.ps, sc);
+  const std::size_t i = profileSegmentAt(r, sc);
   const double len = r.ps[i + 1] - r.ps[i];
   const double t = len > 0.0 ? (sc - r.ps[i]) / len : 0.0;
   const double dx = r.px[i + 1] - r.px[i], dy = r.py[i + 1] - r.py[i];
@@ -58,9 +53,11 @@ ProfilePoint profilePointAt(const RouteProfile& r, double s) {
 }
 
 double profileProject(const RouteProfile& r, double x, double y, double s_lo, double s_hi) {
-  const std::size_t i0 = segmentAt(r.ps, s_lo), i1 = segmentAt(r.ps, s_hi);
+  // One binary search; then the segments up to the one holding s_hi (segmentAt(s_hi) is the last
+  // segment whose start is <= s_hi, clamped to the last segment).
+  const std::size_t i0 = profileSegmentAt(r, s_lo), last = r.ps.size() - 2;
   double best_d2 = kInf, best_s = r.ps[i0];
-  for (std::size_t i = i0; i <= i1; ++i) {
+  for (std::size_t i = i0; i <= last && (i == i0 || r.ps[i] <= s_hi); ++i) {
     const double ax = r.px[i], ay = r.py[i];
     const double dx = r.px[i + 1] - ax, dy = r.py[i + 1] - ay;
     const double len2 = dx * dx + dy * dy;
@@ -174,8 +171,10 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
   const double dx = tx - in.x[idx], dy = ty - in.y[idx];
   const double dist = std::sqrt(dx * dx + dy * dy);
   if (dist > 1e-6) {
-    const double alpha = wrap(std::atan2(dy, dx) - in.theta[idx]);
-    const double curvature = 2.0 * std::sin(alpha) / dist;
+    // sin(alpha) with alpha = atan2(dy, dx) - theta, without atan2: the cross product of the heading
+    // and the unit vector to the target (sin is periodic, so alpha needs no wrapping).
+    const double c = std::cos(in.theta[idx]), sn = std::sin(in.theta[idx]);
+    const double curvature = 2.0 * ((c * dy - sn * dx) / dist) / dist;
     b.lane_keeping_yaw_rate = std::clamp(v * curvature, -ap.yaw_rate_max_rps, ap.yaw_rate_max_rps);
   }
   return b;

@@ -38,7 +38,8 @@ RolloutResult rollout(const ParticleStore& start, ParticleStore& scratch, const 
       }
       scratch.x[q] = next.x;
       scratch.y[q] = next.y;
-      scratch.theta[q] = std::remainder(next.theta, 2.0 * std::numbers::pi);
+      // std::remainder is slow and leaves (-pi, pi) unchanged.
+      scratch.theta[q] = std::abs(next.theta) < std::numbers::pi ? next.theta : std::remainder(next.theta, 2.0 * std::numbers::pi);
       scratch.v[q] = std::max(0.0, next.v);
       scratch.accel[q] = a;
       scratch.yaw_rate[q] = yaw;

@@ -37,7 +37,30 @@ void finalizeProfile(RouteProfile& r, double brake) {
   r.curve_brake = brake;
 }
 
+std::size_t segmentSearch(const std::vector<double>& ps, double s) {
+  const auto it = std::upper_bound(ps.begin(), ps.end(), s);
+  const auto i = static_cast<std::size_t>(it - ps.begin());
+  return std::min(i == 0 ? 0 : i - 1, ps.size() - 2);
+}
+
+void indexSegments(RouteProfile& r) {
+  r.seg_at_m.clear();
+  if (r.ps.size() < 2 || !(r.ps.back() >= 0.0) || r.ps.back() > 1e6) return;
+  const auto metres = static_cast<std::size_t>(r.ps.back()) + 1;
+  r.seg_at_m.resize(metres);
+  for (std::size_t b = 0; b < metres; ++b) r.seg_at_m[b] = static_cast<std::uint32_t>(segmentSearch(r.ps, static_cast<double>(b)));
+}
+
 }  // namespace
+
+std::size_t profileSegmentAt(const RouteProfile& r, double s) {
+  if (r.seg_at_m.empty() || !(s >= 0.0)) return segmentSearch(r.ps, s);
+  const double top = static_cast<double>(r.seg_at_m.size() - 1);
+  std::size_t i = r.seg_at_m[static_cast<std::size_t>(s < top ? s : top)];
+  const std::size_t last = r.ps.size() - 2;
+  while (i < last && r.ps[i + 1] <= s) ++i;
+  return i;
+}
 
 std::vector<std::uint8_t> relatedAgentsBruteForce(const SceneTables& t, std::size_t i, std::size_t k) {
   std::vector<std::uint8_t> out;
@@ -51,7 +74,10 @@ std::vector<std::uint8_t> relatedAgentsBruteForce(const SceneTables& t, std::siz
 }
 
 void finalizeSceneTables(SceneTables& t, const ActionParams& params) {
-  for (RouteProfile& r : t.routes) finalizeProfile(r, params.idm_brake_mps2);
+  for (RouteProfile& r : t.routes) {
+    finalizeProfile(r, params.idm_brake_mps2);
+    indexSegments(r);
+  }
   t.related_begin.assign(t.routes.size() + 1, 0);
   t.related.clear();
   // One pass over the pair slices (which are O(K^2 R^2) already): a slot j is related to (i, k)

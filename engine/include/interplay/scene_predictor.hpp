@@ -17,7 +17,8 @@ namespace interplay {
 /// straightest successor lane, repeatedly, until it is at least min_length_m long or ends.
 Route extendRoute(const Map& map, const Route& route, double min_length_m);
 
-/// SceneFilter + rollouts behind the Predictor interface ("interactive" or "map-based").
+/// SceneFilter + rollouts behind the Predictor interface ("interactive" or "map-based"). Like the
+/// filter, one caller thread per instance: predict() caches its rollout tables.
 class ScenePredictor : public Predictor {
  public:
   /// Throws InputError for an invalid configuration.
@@ -32,6 +33,10 @@ class ScenePredictor : public Predictor {
  private:
   std::shared_ptr<const Map> map_;
   SceneFilter filter_;
+  /// The rollout tables of the last prediction and what they were built from (slots, route lanes,
+  /// start positions, extension lengths): reused while the route sets stay the same.
+  mutable std::vector<double> rollout_key_;
+  mutable std::shared_ptr<const kernels::SceneTables> rollout_tables_;
 };
 
 }  // namespace interplay

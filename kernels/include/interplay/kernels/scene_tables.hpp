@@ -28,7 +28,14 @@ struct RouteProfile {
   std::vector<std::uint32_t> curve_best;  ///< curve_best[m]: argmin of the key over [m, end)
   double curve_v_max = 0.0;               ///< largest curve_v (bounds the first-step window)
   double curve_brake = 0.0;               ///< the b_d the keys were computed with (0: none)
+  /// seg_at_m[b]: the path segment holding arc length b metres (b = 0, 1, ...), so that finding
+  /// the segment of any s is a table lookup and a short forward walk instead of a binary search.
+  std::vector<std::uint32_t> seg_at_m;
 };
+
+/// Index of the path segment [ps[i], ps[i + 1]] holding s (clamped to the first and last segment):
+/// the last i with ps[i] <= s. Uses seg_at_m when present.
+std::size_t profileSegmentAt(const RouteProfile& r, double s);
 
 /// A conflict area seen from the agent ("own") against another agent ("other").
 struct ConflictEntry {
