@@ -77,7 +77,7 @@ std::function<int()> addScaleCommand(CLI::App& app) {
   sc->add_option("--horizon", o.horizon_s, "Prediction horizon T in s (default 10)");
   sc->add_option("--predictions", o.predictions, "Timed predictions per configuration (default 3)");
   sc->add_option("--max-combinations", o.max_combinations, "Roll out at most this many combinations (default 32; 0 = all)");
-  sc->add_option("--min-probability", o.min_probability, "Do not roll out combinations below this (default 0.001)");
+  sc->add_option("--min-probability", o.min_probability, "Do not roll out combinations below this (default 0)");
   sc->add_option("--cap-ms", o.cap_ms, "Skip configurations estimated above this many ms per step (default 4000; 0 = never)");
   sc->add_option("--seed", o.seed, "Filter seed (default 1)");
   sc->add_option("--json", cmd->json, "Write the results as JSON");

@@ -113,13 +113,19 @@ ScaleResult runScaleConfig(const ScaleOptions& o, std::size_t agents, std::size_
   ScenePredictor predictor(map, cfg);
   const double dt = cfg.action.dt_s;
   predictor.update(0.0, scene.measurements(0.0));  // initialisation, not timed
-  std::vector<double> filter_ms, ess, predict_ms;
+  std::vector<double> filter_ms, ess, predict_ms, hyp, prop, wei, res, other;
   for (std::size_t k = 1; k <= o.steps; ++k) {
     const double t = dt * static_cast<double>(k);
     const auto t0 = Clock::now();
     predictor.update(t, scene.measurements(t));
     filter_ms.push_back(msSince(t0));
-    ess.push_back(predictor.filter().diagnostics().ess);
+    const FilterDiagnostics& d = predictor.filter().diagnostics();
+    ess.push_back(d.ess);
+    hyp.push_back(d.ms_hypotheses);
+    prop.push_back(d.ms_propagate);
+    wei.push_back(d.ms_weight);
+    res.push_back(d.ms_resample);
+    other.push_back(std::max(0.0, d.ms_total - d.ms_hypotheses - d.ms_propagate - d.ms_weight - d.ms_resample));
   }
   PredictOptions po;
   po.horizon_s = o.horizon_s;
@@ -138,6 +144,11 @@ ScaleResult runScaleConfig(const ScaleOptions& o, std::size_t agents, std::size_
   r.predict_ms_median = quantile(predict_ms, 0.5);
   r.predict_ms_p90 = quantile(predict_ms, 0.9);
   r.ess_median = quantile(ess, 0.5);
+  r.ms_hypotheses = quantile(hyp, 0.5);
+  r.ms_propagate = quantile(prop, 0.5);
+  r.ms_weight = quantile(wei, 0.5);
+  r.ms_resample = quantile(res, 0.5);
+  r.ms_other = quantile(other, 0.5);
   r.updates_per_s = r.filter_ms_median > 0.0
                         ? static_cast<double>(agents * particles) / (r.filter_ms_median * 1e-3)
                         : 0.0;
@@ -240,6 +251,9 @@ std::string toJson(const ScaleReport& rep) {
     } else {
       e.update({{"filter_ms_median", r.filter_ms_median},
                 {"filter_ms_p90", r.filter_ms_p90},
+                {"filter_phases_ms_median", {{"hypotheses", r.ms_hypotheses}, {"propagate", r.ms_propagate},
+                                             {"weight", r.ms_weight}, {"resample", r.ms_resample},
+                                             {"other", r.ms_other}}},
                 {"predict_ms_median", r.predict_ms_median},
                 {"predict_ms_p90", r.predict_ms_p90},
                 {"agent_particle_updates_per_s", r.updates_per_s},
@@ -262,18 +276,20 @@ std::string toCsv(const ScaleReport& rep) {
   std::ostringstream os;
   os << "agents,particles,threads,skipped,filter_ms_median,filter_ms_p90,predict_ms_median,predict_ms_p90,"
         "agent_particle_updates_per_s,ess_median,combinations_total,combinations_rolled_out,pruned_probability,"
-        "related_agents_mean,speedup_filter,speedup_total,fits_budget,wall_s\n";
+        "related_agents_mean,speedup_filter,speedup_total,fits_budget,wall_s,ms_hypotheses,ms_propagate,ms_weight,"
+        "ms_resample,ms_other\n";
   os << std::setprecision(6);
   for (const ScaleResult& r : rep.results) {
     os << r.agents << ',' << r.particles << ',' << r.threads << ',' << (r.skipped ? 1 : 0);
     if (r.skipped) {
-      os << ",,,,,,,,,,,,,,\n";
+      os << std::string(19, ',') << '\n';
       continue;
     }
     os << ',' << r.filter_ms_median << ',' << r.filter_ms_p90 << ',' << r.predict_ms_median << ',' << r.predict_ms_p90
        << ',' << r.updates_per_s << ',' << r.ess_median << ',' << r.combinations_total << ',' << r.combinations_rolled
        << ',' << r.pruned_probability << ',' << r.related_mean << ',' << r.speedup_filter << ',' << r.speedup_total
-       << ',' << (r.fits_budget ? 1 : 0) << ',' << r.wall_s << '\n';
+       << ',' << (r.fits_budget ? 1 : 0) << ',' << r.wall_s << ',' << r.ms_hypotheses << ',' << r.ms_propagate << ','
+       << r.ms_weight << ',' << r.ms_resample << ',' << r.ms_other << '\n';
   }
   return os.str();
 }

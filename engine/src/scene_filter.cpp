@@ -553,23 +553,32 @@ struct SceneFilter::Impl {
   }
 
   void computeIntentions() {
-    intentions.clear();
+    // Element-wise work and per-agent marginals run in parallel; every sum still runs over the
+    // particles in index order, so the results do not depend on the thread count.
+    intentions.assign(agents.size(), AgentIntention{});
     std::vector<double> w(N());
-    for (std::size_t n = 0; n < N(); ++n) w[n] = std::exp(store.log_weight[n]);
     cos_theta.resize(store.theta.size());
     sin_theta.resize(store.theta.size());
-    for (const AgentTrack& a : agents)
-      for (std::size_t n = 0; n < N(); ++n) {
-        const std::size_t idx = store.at(a.slot, n);
-        cos_theta[idx] = std::cos(store.theta[idx]);
-        sin_theta[idx] = std::sin(store.theta[idx]);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t n = r.begin(); n != r.end(); ++n) {
+        w[n] = std::exp(store.log_weight[n]);
+        for (const AgentTrack& a : agents) {
+          const std::size_t idx = store.at(a.slot, n);
+          cos_theta[idx] = std::cos(store.theta[idx]);
+          sin_theta[idx] = std::sin(store.theta[idx]);
+        }
       }
-    for (const AgentTrack& a : agents) {
-      AgentIntention it;
+    });
+    tbb::parallel_for(std::size_t{0}, agents.size(), [&](std::size_t qa) {
+      const AgentTrack& a = agents[qa];
+      AgentIntention& it = intentions[qa];
       it.id = a.id;
       it.on_map = a.on_map;
       std::vector<double> pr(a.routes.size(), 0.0);
-      std::map<std::pair<ManeuverBits, ManeuverBits>, double> man;
+      // Maneuver keys (mask, bits) per agent are few: a small vector with a last-hit shortcut
+      // instead of a map lookup per particle; then key order (as the map had) for the sort below.
+      std::vector<std::pair<std::pair<ManeuverBits, ManeuverBits>, double>> man;
+      std::size_t hit = 0;
       double sx = 0, sy = 0, sc = 0, ss = 0, sv = 0;
       for (std::size_t n = 0; n < N(); ++n) {
         const std::size_t idx = store.at(a.slot, n);
@@ -579,7 +588,13 @@ struct SceneFilter::Impl {
           pr[k] += w[n];
           mask = a.relevant[k];
         }
-        man[{mask, store.maneuver[idx] & mask}] += w[n];
+        const std::pair<ManeuverBits, ManeuverBits> mkey{mask, store.maneuver[idx] & mask};
+        if (hit >= man.size() || man[hit].first != mkey) {
+          hit = 0;
+          while (hit < man.size() && man[hit].first != mkey) ++hit;
+          if (hit == man.size()) man.push_back({mkey, 0.0});
+        }
+        man[hit].second += w[n];
         sx += w[n] * store.x[idx];
         sy += w[n] * store.y[idx];
         sc += w[n] * cos_theta[idx];
@@ -592,6 +607,7 @@ struct SceneFilter::Impl {
         rb.probability = pr[k];
         it.routes.push_back(std::move(rb));
       }
+      std::sort(man.begin(), man.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
       for (const auto& [key, p] : man) it.maneuvers.push_back({orders(key.first, key.second), p});
       std::sort(it.maneuvers.begin(), it.maneuvers.end(),
                 [](const ManeuverBelief& x, const ManeuverBelief& y) { return x.probability > y.probability; });
@@ -599,8 +615,7 @@ struct SceneFilter::Impl {
       it.mean_y = sy;
       it.mean_theta = std::atan2(ss, sc);
       it.mean_v = sv;
-      intentions.push_back(std::move(it));
-    }
+    });
     // The joint P(R, M) (eq. 1) and each combination's weighted moments. Particles are grouped by
     // their key (route, relevant mask, orders per agent) through a hash sort, not a map of vectors
     // (which allocated per combination: most of the step's time once K and N are large). Sums run
@@ -609,7 +624,8 @@ struct SceneFilter::Impl {
     const std::size_t A = agents.size(), W3 = 3 * A, n_total = N();
     joint_keys.resize(n_total * W3);
     joint_hash.resize(n_total);
-    for (std::size_t n = 0; n < n_total; ++n) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_total, 1024), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t n = range.begin(); n != range.end(); ++n) {
       std::uint64_t* key = &joint_keys[n * W3];
       std::uint64_t h = 0x9e3779b97f4a7c15ull;
       for (std::size_t q = 0; q < A; ++q) {
@@ -627,6 +643,7 @@ struct SceneFilter::Impl {
       }
       joint_hash[n] = h;
     }
+    });
     auto keyOf = [&](std::size_t n) { return std::span<const std::uint64_t>(&joint_keys[n * W3], W3); };
     auto sameKey = [&](std::size_t a, std::size_t b) {
       return std::equal(&joint_keys[a * W3], &joint_keys[a * W3] + W3, &joint_keys[b * W3]);
@@ -661,7 +678,7 @@ struct SceneFilter::Impl {
     constexpr std::size_t kS = 10;  // per agent: w, wx, wy, wcos, wsin, wv, ws, wx2, wy2, wv2
     joint_sums.assign(G * kS * A, 0.0);
     joint_prob.assign(G, 0.0);
-    for (std::size_t g = 0; g < G; ++g) {
+    tbb::parallel_for(std::size_t{0}, G, [&](std::size_t g) {
       double* sums = &joint_sums[g * kS * A];
       for (std::uint32_t e = joint_group_begin[g]; e < joint_group_begin[g + 1]; ++e) {
         const std::size_t n = joint_members[e];
@@ -682,17 +699,53 @@ struct SceneFilter::Impl {
           m[9] += w[n] * v * v;
         }
       }
-    }
+    });
     // Key order (what the map iterated), then most probable first; ties keep the key order.
     joint_order.resize(G);
     for (std::size_t g = 0; g < G; ++g) joint_order[g] = static_cast<std::uint32_t>(g);
+    // (Probability descending, then key: the same total order as a key sort followed by a stable
+    // sort on probability, with the key compared only on ties.)
     std::sort(joint_order.begin(), joint_order.end(), [&](std::uint32_t a, std::uint32_t b) {
+      if (joint_prob[a] != joint_prob[b]) return joint_prob[a] > joint_prob[b];
       const auto ka = keyOf(joint_members[joint_group_begin[a]]), kb = keyOf(joint_members[joint_group_begin[b]]);
       return std::lexicographical_compare(ka.begin(), ka.end(), kb.begin(), kb.end());
     });
-    std::stable_sort(joint_order.begin(), joint_order.end(),
-                     [&](std::uint32_t a, std::uint32_t b) { return joint_prob[a] > joint_prob[b]; });
     combinations_ready = false;
+  }
+
+  // One combination (R, M) and its state from group g.
+  void buildCombination(std::uint32_t g, Combination* c, CombinationState& cs) const {
+    constexpr std::size_t kS = 10;
+    const std::size_t A = agents.size(), W3 = 3 * A;
+    const std::uint64_t* k = &joint_keys[joint_members[joint_group_begin[g]] * W3];
+    const double* sums = &joint_sums[g * kS * A];
+    cs.probability = joint_prob[g];
+    if (c != nullptr) c->probability = joint_prob[g];
+    for (std::size_t q = 0; q < A; ++q) {
+      CombinationState::Agent st;
+      st.id = agents[q].id;
+      st.slot = agents[q].slot;
+      st.route = k[3 * q] == ParticleStore::kNoRoute ? -1 : static_cast<int>(k[3 * q]);
+      st.mask = k[3 * q + 1];
+      st.bits = k[3 * q + 2];
+      if (c != nullptr) {
+        Combination::Part part;
+        part.agent = agents[q].id;
+        part.route = st.route;
+        part.orders = orders(k[3 * q + 1], k[3 * q + 2]);
+        c->parts.push_back(std::move(part));
+      }
+      const double* m = sums + kS * q;
+      const double W = m[0] > 0.0 ? m[0] : 1.0;
+      st.x = m[1] / W;
+      st.y = m[2] / W;
+      st.theta = std::atan2(m[4], m[3]);
+      st.v = m[5] / W;
+      st.route_s = m[6] / W;
+      st.var_pos_m2 = std::max(0.0, 0.5 * (m[7] / W - st.x * st.x + m[8] / W - st.y * st.y));
+      st.var_v_m2ps2 = std::max(0.0, m[9] / W - st.v * st.v);
+      cs.agents.push_back(st);
+    }
   }
 
   // Builds combinations / combination_states from the groups on first use after an update (most
@@ -702,42 +755,31 @@ struct SceneFilter::Impl {
     combinations_ready = true;
     combinations.clear();
     combination_states.clear();
-    constexpr std::size_t kS = 10;
-    const std::size_t A = agents.size(), W3 = 3 * A;
     combinations.reserve(joint_order.size());
     combination_states.reserve(joint_order.size());
     for (std::uint32_t g : joint_order) {
-      const std::uint64_t* k = &joint_keys[joint_members[joint_group_begin[g]] * W3];
-      const double* sums = &joint_sums[g * kS * A];
       Combination c;
       CombinationState cs;
-      c.probability = cs.probability = joint_prob[g];
-      for (std::size_t q = 0; q < A; ++q) {
-        Combination::Part part;
-        part.agent = agents[q].id;
-        part.route = k[3 * q] == ParticleStore::kNoRoute ? -1 : static_cast<int>(k[3 * q]);
-        part.orders = orders(k[3 * q + 1], k[3 * q + 2]);
-        CombinationState::Agent st;
-        st.id = agents[q].id;
-        st.slot = agents[q].slot;
-        st.route = part.route;
-        st.mask = k[3 * q + 1];
-        st.bits = k[3 * q + 2];
-        const double* m = sums + kS * q;
-        const double W = m[0] > 0.0 ? m[0] : 1.0;
-        st.x = m[1] / W;
-        st.y = m[2] / W;
-        st.theta = std::atan2(m[4], m[3]);
-        st.v = m[5] / W;
-        st.route_s = m[6] / W;
-        st.var_pos_m2 = std::max(0.0, 0.5 * (m[7] / W - st.x * st.x + m[8] / W - st.y * st.y));
-        st.var_v_m2ps2 = std::max(0.0, m[9] / W - st.v * st.v);
-        c.parts.push_back(std::move(part));
-        cs.agents.push_back(st);
-      }
+      buildCombination(g, &c, cs);
       combinations.push_back(std::move(c));
       combination_states.push_back(std::move(cs));
     }
+  }
+
+  CombinationSelection select(double min_probability, std::size_t max_count) const {
+    CombinationSelection out;
+    out.total = joint_order.size();
+    for (std::uint32_t g : joint_order) {
+      const bool keep = joint_prob[g] >= min_probability && (max_count == 0 || out.states.size() < max_count);
+      if (!keep) {
+        out.pruned_probability += joint_prob[g];
+        continue;
+      }
+      CombinationState cs;
+      buildCombination(g, nullptr, cs);
+      out.states.push_back(std::move(cs));
+    }
+    return out;
   }
 };
 
@@ -776,6 +818,9 @@ std::vector<Combination> SceneFilter::combinations() const {
 const std::vector<CombinationState>& SceneFilter::combinationStates() const {
   impl_->materialiseCombinations();
   return impl_->combination_states;
+}
+CombinationSelection SceneFilter::selectCombinations(double min_probability, std::size_t max_count) const {
+  return impl_->select(min_probability, max_count);
 }
 double SceneFilter::time() const {
   if (!impl_->initialised) throw InputError("SceneFilter: no update yet (predictions need a first update)");

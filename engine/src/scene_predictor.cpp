@@ -78,7 +78,10 @@ ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
     throw InputError("predict: horizon " + std::to_string(options.horizon_s) + " s must be a positive whole multiple of dt_s = " +
                      std::to_string(dt) + " s");
   const auto steps = static_cast<std::size_t>(std::round(steps_f));
-  const auto& states = filter_.combinationStates();
+  // Only the combinations that are rolled out are built (with many agents there are as many
+  // combinations as particles).
+  const CombinationSelection selection = filter_.selectCombinations(options.min_probability, options.max_combinations);
+  const auto& states = selection.states;
   const auto intentions = filter_.intentions();
 
   std::vector<kernels::FixedPlan> fixed;
@@ -97,14 +100,10 @@ ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
   out.t0_s = t0;
   out.dt_s = dt;
   out.horizon_s = static_cast<double>(steps) * dt;
-  out.combinations_total = states.size();
-  std::vector<std::size_t> chosen;
-  for (std::size_t c = 0; c < states.size(); ++c) {
-    const bool keep = states[c].probability >= options.min_probability &&
-                      (options.max_combinations == 0 || chosen.size() < options.max_combinations);
-    if (keep) chosen.push_back(c);
-    else out.pruned_probability += states[c].probability;
-  }
+  out.combinations_total = selection.total;
+  out.pruned_probability = selection.pruned_probability;
+  std::vector<std::size_t> chosen(states.size());
+  for (std::size_t c = 0; c < states.size(); ++c) chosen[c] = c;
 
   // Rollout tables: every route hypothesis extended far enough for the horizon.
   const kernels::ParticleStore& particles = filter_.particles();

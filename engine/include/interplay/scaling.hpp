@@ -46,7 +46,7 @@ struct ScaleOptions {
   double horizon_s = 10.0;          ///< prediction horizon T
   std::size_t predictions = 3;      ///< predictions timed after the S steps (median and p90 over them)
   std::size_t max_combinations = 32;///< prediction pruning: the M most probable combinations
-  double min_probability = 1e-3;    ///< prediction pruning: combinations below this are dropped
+  double min_probability = 0.0;     ///< prediction pruning: combinations below this are dropped
   /// A configuration whose step is estimated (from a smaller K or N already measured, scaled
   /// linearly) above this is skipped and reported as such; 0 disables skipping.
   double cap_ms = 4000.0;
@@ -60,6 +60,9 @@ struct ScaleResult {
   bool skipped = false;
   std::string skip_reason;
   double filter_ms_median = 0.0, filter_ms_p90 = 0.0;
+  /// Medians of the filter's own phases (FilterDiagnostics): hypotheses (routes, tables, maneuvers),
+  /// propagate, weight, resample; `other` is the rest of the update (intentions and P(R, M)).
+  double ms_hypotheses = 0.0, ms_propagate = 0.0, ms_weight = 0.0, ms_resample = 0.0, ms_other = 0.0;
   double predict_ms_median = 0.0, predict_ms_p90 = 0.0;
   double updates_per_s = 0.0;        ///< agent-particle updates per second of the filter step (K N / median)
   double ess_median = 0.0;           ///< effective sample size before resampling

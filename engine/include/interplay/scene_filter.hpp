@@ -86,6 +86,13 @@ struct CombinationState {
   std::vector<Agent> agents;  ///< in agent order of intentions()
 };
 
+/// The most probable combinations' states, without building the others (see selectCombinations).
+struct CombinationSelection {
+  std::vector<CombinationState> states;  ///< most probable first
+  std::size_t total = 0;                 ///< combinations present in the particle set
+  double pruned_probability = 0.0;       ///< probability mass of those not returned
+};
+
 /// What the last update did.
 struct FilterDiagnostics {
   std::uint64_t step = 0;
@@ -127,6 +134,10 @@ class SceneFilter {
   std::vector<Combination> combinations() const;
   /// The same combinations (same order) with their weighted mean states.
   const std::vector<CombinationState>& combinationStates() const;
+  /// The states of the combinations (in the order of combinationStates()) with probability >=
+  /// min_probability, at most max_count of them (0 = all): what a pruned prediction rolls out.
+  /// Cheaper than combinationStates() when most combinations are pruned.
+  CombinationSelection selectCombinations(double min_probability, std::size_t max_count) const;
   /// Time of the last update (s); throws InputError before the first update.
   double time() const;
   const FilterDiagnostics& diagnostics() const;
