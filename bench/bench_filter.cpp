@@ -1,11 +1,15 @@
-// Benchmarks of the scene filter: its kernels (propagate, weight, resample) and the whole step,
-// on the paper's configuration: 3 vehicles with 3 routes each at the built-in 4-way intersection,
-// N = 1000, for 1 and 2 threads (the benchmark argument).
+// Benchmarks of the scene filter: its kernels (propagate, weight, resample, rollout) and the whole
+// step, on the paper's configuration: 3 vehicles with 3 routes each at the built-in 4-way
+// intersection, N = 1000 (or the N argument), for 1 and 2 threads; plus the random-number floor of
+// one agent-particle update and a large scene (K = 32 on the grid map).
 
 #include "interplay/json_map.hpp"
 #include "interplay/kernels/propagate.hpp"
+#include "interplay/kernels/random.hpp"
+#include "interplay/kernels/rollout.hpp"
 #include "interplay/kernels/resample.hpp"
 #include "interplay/kernels/weight.hpp"
+#include "interplay/scaling.hpp"
 #include "interplay/scene_filter.hpp"
 #include "interplay/scene_predictor.hpp"
 
@@ -78,7 +82,7 @@ BENCHMARK(BM_Propagate)
     ->UseRealTime();
 
 void BM_Weight(benchmark::State& state) {
-  PaperFilter pf(static_cast<unsigned>(state.range(0)));
+  PaperFilter pf(static_cast<unsigned>(state.range(0)), static_cast<std::size_t>(state.range(1)));
   kernels::ParticleStore store = pf.filter.particles();
   std::vector<kernels::AgentMeasurement> z(store.agents());
   for (const auto& m : paperScene(pf.t)) z[pf.filter.slot(m.id)] = {m.x, m.y, m.theta, m.v, true};
@@ -87,10 +91,14 @@ void BM_Weight(benchmark::State& state) {
     arena.execute([&] { kernels::addMeasurementLogLikelihood(store, z, kernels::MeasurementSigma{}); });
   setCounters(state, pf);
 }
-BENCHMARK(BM_Weight)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_Weight)
+    ->ArgsProduct({{1, 2}, {1000, 10000, 100000}})
+    ->ArgNames({"threads", "N"})
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
 void BM_Resample(benchmark::State& state) {
-  PaperFilter pf(static_cast<unsigned>(state.range(0)));
+  PaperFilter pf(static_cast<unsigned>(state.range(0)), static_cast<std::size_t>(state.range(1)));
   kernels::ParticleStore store = pf.filter.particles(), out = pf.filter.particles();
   for (std::size_t n = 0; n < store.particles(); ++n) store.log_weight[n] = -0.001 * static_cast<double>(n % 97);
   std::vector<std::uint32_t> ancestors(store.particles());
@@ -106,7 +114,46 @@ void BM_Resample(benchmark::State& state) {
     });
   setCounters(state, pf);
 }
-BENCHMARK(BM_Resample)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_Resample)
+    ->ArgsProduct({{1, 2}, {1000, 10000, 100000}})
+    ->ArgNames({"threads", "N"})
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
+
+// The random-number floor of one agent-particle update: one Philox stream and the six normals
+// propagate draws (action, yaw rate, Q), with nothing else.
+void BM_RandomPerUpdate(benchmark::State& state) {
+  std::uint32_t n = 0;
+  double sum = 0.0;
+  for (auto _ : state) {
+    kernels::RandomStream rng(1, kernels::RandomPurpose::Propagate, 3, 1, n++);
+    for (int k = 0; k < 6; ++k) sum += rng.normal();
+  }
+  benchmark::DoNotOptimize(sum);
+  state.counters["agent_particle_updates_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_RandomPerUpdate)->Unit(benchmark::kNanosecond);
+
+// One rollout (the most probable combination of the paper scene) to T = 10 s: 50 steps x 3 agents.
+void BM_Rollout(benchmark::State& state) {
+  PaperFilter pf(1);
+  const auto& states = pf.filter.combinationStates();
+  const kernels::ParticleStore& particles = pf.filter.particles();
+  kernels::ParticleStore start(particles.agents(), 1), scratch(particles.agents(), 1);
+  std::vector<kernels::ManeuverBits> known(particles.agents(), 0);
+  loadRolloutStart(states.front(), start, known);
+  kernels::PropagateParams p;
+  p.action = pf.filter.config().action;
+  p.maneuver_known = known.data();
+  for (auto _ : state) {
+    const kernels::RolloutResult r = kernels::rollout(start, scratch, pf.filter.tables(), p, 50);
+    benchmark::DoNotOptimize(r.states.data());
+  }
+  state.counters["agent_steps_per_s"] =
+      benchmark::Counter(static_cast<double>(states.front().agents.size() * 50 * state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Rollout)->Unit(benchmark::kMicrosecond);
 
 // The whole filter update (hypotheses, propagate, weight, intentions, resample, re-injection).
 void BM_PaperStep(benchmark::State& state) {
@@ -139,5 +186,31 @@ void BM_PaperPredict(benchmark::State& state) {
   state.counters["combinations"] = static_cast<double>(combinations);
 }
 BENCHMARK(BM_PaperPredict)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// A large scene: K = 32 vehicles on the built-in grid map (interplay scale's scene), N = 1000,
+// the whole filter update; the argument is the thread count.
+void BM_ScaleStep32(benchmark::State& state) {
+  const auto map = std::make_shared<const Map>(loadBuiltinMap("grid"));
+  const ScaleScene scene(map, 32);
+  FilterConfig c = preset("paper");
+  c.threads = static_cast<unsigned>(state.range(0));
+  c.particles = 1000;
+  auto filter = std::make_unique<SceneFilter>(map, c);
+  double t = 0.0;
+  for (auto _ : state) {
+    if (t > 4.0) {
+      state.PauseTiming();
+      filter = std::make_unique<SceneFilter>(map, c);
+      t = 0.0;
+      state.ResumeTiming();
+    }
+    filter->update(t, scene.measurements(t));
+    t += 0.2;
+  }
+  state.counters["agent_particle_updates_per_s"] =
+      benchmark::Counter(32.0 * 1000.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["bytes_per_particle"] = static_cast<double>(filter->particles().bytesPerParticle());
+}
+BENCHMARK(BM_ScaleStep32)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -191,6 +191,12 @@ ScaleReport runScaleStudy(const ScaleOptions& o, const ScaleProgress& progress) 
   std::sort(particles.begin(), particles.end());
   std::sort(threads.begin(), threads.end());
   const std::size_t total = agents.size() * particles.size() * threads.size();
+  struct Cost {
+    std::size_t agents, particles;
+    unsigned threads;
+    double filter_ms, predict_ms;
+  };
+  std::vector<Cost> costs;
   for (std::size_t K : agents)
     for (std::size_t N : particles)
       for (unsigned T : threads) {
@@ -199,21 +205,39 @@ ScaleReport runScaleStudy(const ScaleOptions& o, const ScaleProgress& progress) 
         next.particles = N;
         next.threads = T;
         if (progress) progress(rep.results.size(), total, next);
-        // Estimate this configuration's step from the measured ones (cost ~ K N), and skip it above the cap.
-        double estimate = 0.0;
-        for (const ScaleResult& m : rep.results)
-          if (!m.skipped && m.threads == T && m.agents <= K && m.particles <= N)
-            estimate = std::max(estimate, (m.filter_ms_median + m.predict_ms_median) * static_cast<double>(K * N) /
-                                              static_cast<double>(m.agents * m.particles));
+        // Estimate this configuration's step from the nearest measured one with the same threads: the
+        // same K at the largest smaller N (the filter scales with N, the pruned prediction does not),
+        // else the same N at the largest smaller K (both scale about with K); skip it above the cap.
+        // (Skipped configurations count with their estimates, so the estimates chain.)
+        const Cost* same_k = nullptr;
+        const Cost* same_n = nullptr;
+        for (const Cost& m : costs) {
+          if (m.threads != T) continue;
+          if (m.agents == K && m.particles < N && (!same_k || m.particles > same_k->particles)) same_k = &m;
+          if (m.particles == N && m.agents < K && (!same_n || m.agents > same_n->agents)) same_n = &m;
+        }
+        Cost est{K, N, T, 0.0, 0.0};
+        if (same_k != nullptr) {
+          est.filter_ms = same_k->filter_ms * static_cast<double>(N) / static_cast<double>(same_k->particles);
+          est.predict_ms = same_k->predict_ms;
+        } else if (same_n != nullptr) {
+          const double f = static_cast<double>(K) / static_cast<double>(same_n->agents);
+          est.filter_ms = same_n->filter_ms * f;
+          est.predict_ms = same_n->predict_ms * f;
+        }
+        const double estimate = est.filter_ms + est.predict_ms;
         if (o.cap_ms > 0.0 && estimate > o.cap_ms) {
           next.skipped = true;
           std::ostringstream why;
           why << "estimated " << std::fixed << std::setprecision(0) << estimate << " ms per step > cap " << o.cap_ms << " ms";
           next.skip_reason = why.str();
           rep.results.push_back(next);
+          costs.push_back(est);
           continue;
         }
         rep.results.push_back(runScaleConfig(o, K, N, T));
+        const ScaleResult& done = rep.results.back();
+        costs.push_back({K, N, T, done.filter_ms_median, done.predict_ms_median});
       }
   // Speed-ups against the 1-thread run of the same (K, N).
   for (ScaleResult& r : rep.results) {

@@ -55,6 +55,12 @@ struct AgentTrack {
 
 std::string idText(AgentId id) { return "agent " + std::to_string(id); }
 
+struct PairHash {
+  std::size_t operator()(const std::pair<ManeuverBits, ManeuverBits>& p) const {
+    return std::hash<ManeuverBits>{}(p.first * 0x9e3779b97f4a7c15ull ^ (p.second + 0x7f4a7c15ull));
+  }
+};
+
 }  // namespace
 
 struct SceneFilter::Impl {
@@ -81,7 +87,11 @@ struct SceneFilter::Impl {
   // hash; groups as lists of particle indices; per group the moments and probability; the order.
   std::vector<std::uint64_t> joint_keys, joint_hash;
   std::vector<std::uint32_t> joint_members, joint_group_begin, joint_order;
-  std::vector<double> joint_sums, joint_prob;
+  std::vector<double> joint_prob, joint_w;  // per group; per particle (the weights)
+  // Where the grouped particles are: the store when computeIntentions ran; after resampling the
+  // filter swaps them into `scratch`, which keeps them until the next update's propagation. The
+  // moments of a combination are summed from there when it is built.
+  const ParticleStore* joint_source = nullptr;
   std::vector<double> cos_theta, sin_theta;  // per store entry, computed once per computeIntentions
 
   Impl(std::shared_ptr<const Map> m, FilterConfig c)
@@ -494,6 +504,7 @@ struct SceneFilter::Impl {
     kernels::systematicResample(store.log_weight, 1.0 - rs.uniform(), ancestors);
     kernels::gatherParticles(store, ancestors, scratch);
     std::swap(store, scratch);
+    joint_source = &scratch;  // the weighted particles the combinations are read from
     reinject(t_s);
     diag.ms_resample = msSince(t0);
   }
@@ -556,7 +567,9 @@ struct SceneFilter::Impl {
     // Element-wise work and per-agent marginals run in parallel; every sum still runs over the
     // particles in index order, so the results do not depend on the thread count.
     intentions.assign(agents.size(), AgentIntention{});
-    std::vector<double> w(N());
+    joint_w.resize(N());
+    std::vector<double>& w = joint_w;
+    joint_source = &store;
     cos_theta.resize(store.theta.size());
     sin_theta.resize(store.theta.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
@@ -575,9 +588,10 @@ struct SceneFilter::Impl {
       it.id = a.id;
       it.on_map = a.on_map;
       std::vector<double> pr(a.routes.size(), 0.0);
-      // Maneuver keys (mask, bits) per agent are few: a small vector with a last-hit shortcut
-      // instead of a map lookup per particle; then key order (as the map had) for the sort below.
+      // Maneuver keys (mask, bits): a vector of sums with a hash index and a last-hit shortcut
+      // instead of a tree map lookup per particle; then key order (as the map had) for the sort.
       std::vector<std::pair<std::pair<ManeuverBits, ManeuverBits>, double>> man;
+      std::unordered_map<std::pair<ManeuverBits, ManeuverBits>, std::size_t, PairHash> man_index;
       std::size_t hit = 0;
       double sx = 0, sy = 0, sc = 0, ss = 0, sv = 0;
       for (std::size_t n = 0; n < N(); ++n) {
@@ -590,9 +604,9 @@ struct SceneFilter::Impl {
         }
         const std::pair<ManeuverBits, ManeuverBits> mkey{mask, store.maneuver[idx] & mask};
         if (hit >= man.size() || man[hit].first != mkey) {
-          hit = 0;
-          while (hit < man.size() && man[hit].first != mkey) ++hit;
-          if (hit == man.size()) man.push_back({mkey, 0.0});
+          const auto [it_index, fresh] = man_index.try_emplace(mkey, man.size());
+          if (fresh) man.push_back({mkey, 0.0});
+          hit = it_index->second;
         }
         man[hit].second += w[n];
         sx += w[n] * store.x[idx];
@@ -675,30 +689,13 @@ struct SceneFilter::Impl {
     }
     const std::size_t G = joint_group_begin.size();
     joint_group_begin.push_back(static_cast<std::uint32_t>(joint_members.size()));
-    constexpr std::size_t kS = 10;  // per agent: w, wx, wy, wcos, wsin, wv, ws, wx2, wy2, wv2
-    joint_sums.assign(G * kS * A, 0.0);
+    // Probabilities of every group (in particle order); the moments only for the combinations
+    // that are built (see buildCombination).
     joint_prob.assign(G, 0.0);
     tbb::parallel_for(std::size_t{0}, G, [&](std::size_t g) {
-      double* sums = &joint_sums[g * kS * A];
-      for (std::uint32_t e = joint_group_begin[g]; e < joint_group_begin[g + 1]; ++e) {
-        const std::size_t n = joint_members[e];
-        joint_prob[g] += w[n];
-        for (std::size_t q = 0; q < A; ++q) {
-          const std::size_t idx = store.at(agents[q].slot, n);
-          double* m = sums + kS * q;
-          const double x = store.x[idx], y = store.y[idx], v = store.v[idx];
-          m[0] += w[n];
-          m[1] += w[n] * x;
-          m[2] += w[n] * y;
-          m[3] += w[n] * cos_theta[idx];
-          m[4] += w[n] * sin_theta[idx];
-          m[5] += w[n] * v;
-          m[6] += w[n] * store.route_s[idx];
-          m[7] += w[n] * x * x;
-          m[8] += w[n] * y * y;
-          m[9] += w[n] * v * v;
-        }
-      }
+      double p = 0.0;
+      for (std::uint32_t e = joint_group_begin[g]; e < joint_group_begin[g + 1]; ++e) p += w[joint_members[e]];
+      joint_prob[g] = p;
     });
     // Key order (what the map iterated), then most probable first; ties keep the key order.
     joint_order.resize(G);
@@ -715,10 +712,32 @@ struct SceneFilter::Impl {
 
   // One combination (R, M) and its state from group g.
   void buildCombination(std::uint32_t g, Combination* c, CombinationState& cs) const {
-    constexpr std::size_t kS = 10;
+    constexpr std::size_t kS = 10;  // per agent: w, wx, wy, wcos, wsin, wv, ws, wx2, wy2, wv2
     const std::size_t A = agents.size(), W3 = 3 * A;
     const std::uint64_t* k = &joint_keys[joint_members[joint_group_begin[g]] * W3];
-    const double* sums = &joint_sums[g * kS * A];
+    // The weighted moments over the group's particles, in particle order.
+    const ParticleStore& src = *joint_source;
+    const std::vector<double>& w = joint_w;
+    std::vector<double> moments(kS * A, 0.0);
+    for (std::uint32_t e = joint_group_begin[g]; e < joint_group_begin[g + 1]; ++e) {
+      const std::size_t n = joint_members[e];
+      for (std::size_t q = 0; q < A; ++q) {
+        const std::size_t idx = src.at(agents[q].slot, n);
+        double* m = &moments[kS * q];
+        const double x = src.x[idx], y = src.y[idx], v = src.v[idx];
+        m[0] += w[n];
+        m[1] += w[n] * x;
+        m[2] += w[n] * y;
+        m[3] += w[n] * cos_theta[idx];
+        m[4] += w[n] * sin_theta[idx];
+        m[5] += w[n] * v;
+        m[6] += w[n] * src.route_s[idx];
+        m[7] += w[n] * x * x;
+        m[8] += w[n] * y * y;
+        m[9] += w[n] * v * v;
+      }
+    }
+    const double* sums = moments.data();
     cs.probability = joint_prob[g];
     if (c != nullptr) c->probability = joint_prob[g];
     for (std::size_t q = 0; q < A; ++q) {

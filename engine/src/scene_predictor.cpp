@@ -62,6 +62,20 @@ Route extendRoute(const Map& map, const Route& route, double min_length_m) {
   return makeRoute(map, std::move(lanes), route.start_s_m);
 }
 
+void loadRolloutStart(const CombinationState& cs, kernels::ParticleStore& start, std::vector<kernels::ManeuverBits>& known) {
+  for (const auto& a : cs.agents) {
+    const std::size_t q = start.at(a.slot, 0);
+    start.x[q] = a.x;
+    start.y[q] = a.y;
+    start.theta[q] = a.theta;
+    start.v[q] = a.v;
+    start.route[q] = a.route < 0 ? kernels::ParticleStore::kNoRoute : static_cast<std::uint16_t>(a.route);
+    start.route_s[q] = a.route_s;
+    start.maneuver[q] = a.bits;
+    known[a.slot] = a.mask;
+  }
+}
+
 ScenePredictor::ScenePredictor(std::shared_ptr<const Map> map, FilterConfig config)
     : map_(map), filter_(std::move(map), std::move(config)) {}
 
@@ -150,17 +164,7 @@ ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
       const CombinationState& cs = states[chosen[c]];
       kernels::ParticleStore start(K, 1), scratch(K, 1);
       std::vector<kernels::ManeuverBits> known(K, 0);
-      for (const auto& a : cs.agents) {
-        const std::size_t q = start.at(a.slot, 0);
-        start.x[q] = a.x;
-        start.y[q] = a.y;
-        start.theta[q] = a.theta;
-        start.v[q] = a.v;
-        start.route[q] = a.route < 0 ? kernels::ParticleStore::kNoRoute : static_cast<std::uint16_t>(a.route);
-        start.route_s[q] = a.route_s;
-        start.maneuver[q] = a.bits;
-        known[a.slot] = a.mask;
-      }
+      loadRolloutStart(cs, start, known);
       kernels::PropagateParams p = pp;
       p.maneuver_known = known.data();
       results[c] = kernels::rollout(start, scratch, tables, p, steps, fixed);

@@ -47,8 +47,10 @@ struct ScaleOptions {
   std::size_t predictions = 3;      ///< predictions timed after the S steps (median and p90 over them)
   std::size_t max_combinations = 32;///< prediction pruning: the M most probable combinations
   double min_probability = 0.0;     ///< prediction pruning: combinations below this are dropped
-  /// A configuration whose step is estimated (from a smaller K or N already measured, scaled
-  /// linearly) above this is skipped and reported as such; 0 disables skipping.
+  /// A configuration whose step (filter + prediction) is estimated above this is skipped and
+  /// reported as such; 0 disables skipping. The estimate scales the same K's filter at the largest
+  /// smaller N linearly in N (plus its prediction), else the same N at the largest smaller K
+  /// linearly in K.
   double cap_ms = 4000.0;
   std::uint64_t seed = 1;
 };

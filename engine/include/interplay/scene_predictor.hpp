@@ -17,6 +17,11 @@ namespace interplay {
 /// straightest successor lane, repeatedly, until it is at least min_length_m long or ends.
 Route extendRoute(const Map& map, const Route& route, double min_length_m);
 
+/// Writes a combination's mean state into particle 0 of `start` (one particle, the filter's agent
+/// slots) and which passing orders are hypotheses into `known` (one entry per slot): the start of
+/// its rollout.
+void loadRolloutStart(const CombinationState& cs, kernels::ParticleStore& start, std::vector<kernels::ManeuverBits>& known);
+
 /// SceneFilter + rollouts behind the Predictor interface ("interactive" or "map-based"). Like the
 /// filter, one caller thread per instance: predict() caches its rollout tables.
 class ScenePredictor : public Predictor {
