@@ -47,8 +47,8 @@ def main():
             label = f"K = {k}" if t == threads[-1] else None
             ax.plot([p[0] for p in pts], [p[1] for p in pts], style, marker="o", color=color, label=label)
     ax.axhline(budget, color="red", linewidth=1.5)
-    ax.text(min(r["particles"] for r in results), budget * 1.15,
-            f"ΔT = {budget:g} ms", color="red")
+    ax.text(0.99, budget * 1.08, f"budget ΔT = {budget:g} ms", color="red", ha="right", va="bottom",
+            transform=ax.get_yaxis_transform(), bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8})
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("particles N")
@@ -56,7 +56,7 @@ def main():
     ax.set_title(f"interplay scale on '{doc['options']['map']}': solid {threads[-1]} thread(s)"
                  + (", dashed 1 thread" if len(threads) > 1 else ""))
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8)
+    ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     fig.savefig(args.out, dpi=110)
     print(args.out)
