@@ -3,6 +3,7 @@
 
 #include "interplay/error.hpp"
 #include "interplay/json_map.hpp"
+#include "interplay/config.hpp"
 #include "interplay/scaling.hpp"
 
 #include <gtest/gtest.h>
@@ -115,4 +116,51 @@ TEST(Scaling, BadOptionsAreInputErrors) {
   o = tiny();
   o.map = "nowhere";
   EXPECT_THROW(runScaleStudy(o), InputError);
+}
+
+TEST(Scaling, GridSceneFilterIsBitIdenticalForOneAndTwoThreads) {
+  // Many agents exercise the related-agents lists, the grouped P(R, M) and its parallel parts.
+  const auto grid = std::make_shared<const Map>(loadBuiltinMap("grid"));
+  const ScaleScene scene(grid, 12);
+  auto run = [&](unsigned threads) {
+    FilterConfig c = preset("paper");
+    c.particles = 300;
+    c.threads = threads;
+    auto f = std::make_unique<SceneFilter>(grid, c);
+    for (int k = 0; k <= 4; ++k) f->update(0.2 * k, scene.measurements(0.2 * k));
+    return f;
+  };
+  const auto one = run(1), two = run(2);
+  const auto& p1 = one->particles();
+  const auto& p2 = two->particles();
+  EXPECT_EQ(p1.x, p2.x);
+  EXPECT_EQ(p1.v, p2.v);
+  EXPECT_EQ(p1.route, p2.route);
+  EXPECT_EQ(p1.maneuver, p2.maneuver);
+  const auto& c1 = one->combinationStates();
+  const auto& c2 = two->combinationStates();
+  ASSERT_EQ(c1.size(), c2.size());
+  ASSERT_GT(c1.size(), 1u);
+  for (std::size_t k = 0; k < c1.size(); ++k) {
+    EXPECT_EQ(c1[k].probability, c2[k].probability);
+    ASSERT_EQ(c1[k].agents.size(), c2[k].agents.size());
+    for (std::size_t q = 0; q < c1[k].agents.size(); ++q) {
+      EXPECT_EQ(c1[k].agents[q].x, c2[k].agents[q].x);
+      EXPECT_EQ(c1[k].agents[q].var_pos_m2, c2[k].agents[q].var_pos_m2);
+      EXPECT_EQ(c1[k].agents[q].bits, c2[k].agents[q].bits);
+    }
+  }
+  const auto i1 = one->intentions(), i2 = two->intentions();
+  ASSERT_EQ(i1.size(), i2.size());
+  for (std::size_t q = 0; q < i1.size(); ++q) {
+    ASSERT_EQ(i1[q].maneuvers.size(), i2[q].maneuvers.size());
+    for (std::size_t m = 0; m < i1[q].maneuvers.size(); ++m)
+      EXPECT_EQ(i1[q].maneuvers[m].probability, i2[q].maneuvers[m].probability);
+    EXPECT_EQ(i1[q].mean_x, i2[q].mean_x);
+  }
+  // The selection used by predictions is the head of the full list.
+  const CombinationSelection sel = one->selectCombinations(0.0, 5);
+  ASSERT_EQ(sel.states.size(), std::min<std::size_t>(5, c1.size()));
+  EXPECT_EQ(sel.total, c1.size());
+  for (std::size_t k = 0; k < sel.states.size(); ++k) EXPECT_EQ(sel.states[k].probability, c1[k].probability);
 }
