@@ -113,13 +113,19 @@ ScaleResult runScaleConfig(const ScaleOptions& o, std::size_t agents, std::size_
   ScenePredictor predictor(map, cfg);
   const double dt = cfg.action.dt_s;
   predictor.update(0.0, scene.measurements(0.0));  // initialisation, not timed
-  std::vector<double> filter_ms, ess, predict_ms;
+  std::vector<double> filter_ms, ess, predict_ms, hyp, prop, wei, res, other;
   for (std::size_t k = 1; k <= o.steps; ++k) {
     const double t = dt * static_cast<double>(k);
     const auto t0 = Clock::now();
     predictor.update(t, scene.measurements(t));
     filter_ms.push_back(msSince(t0));
-    ess.push_back(predictor.filter().diagnostics().ess);
+    const FilterDiagnostics& d = predictor.filter().diagnostics();
+    ess.push_back(d.ess);
+    hyp.push_back(d.ms_hypotheses);
+    prop.push_back(d.ms_propagate);
+    wei.push_back(d.ms_weight);
+    res.push_back(d.ms_resample);
+    other.push_back(std::max(0.0, d.ms_total - d.ms_hypotheses - d.ms_propagate - d.ms_weight - d.ms_resample));
   }
   PredictOptions po;
   po.horizon_s = o.horizon_s;
@@ -138,6 +144,11 @@ ScaleResult runScaleConfig(const ScaleOptions& o, std::size_t agents, std::size_
   r.predict_ms_median = quantile(predict_ms, 0.5);
   r.predict_ms_p90 = quantile(predict_ms, 0.9);
   r.ess_median = quantile(ess, 0.5);
+  r.ms_hypotheses = quantile(hyp, 0.5);
+  r.ms_propagate = quantile(prop, 0.5);
+  r.ms_weight = quantile(wei, 0.5);
+  r.ms_resample = quantile(res, 0.5);
+  r.ms_other = quantile(other, 0.5);
   r.updates_per_s = r.filter_ms_median > 0.0
                         ? static_cast<double>(agents * particles) / (r.filter_ms_median * 1e-3)
                         : 0.0;
@@ -180,6 +191,12 @@ ScaleReport runScaleStudy(const ScaleOptions& o, const ScaleProgress& progress) 
   std::sort(particles.begin(), particles.end());
   std::sort(threads.begin(), threads.end());
   const std::size_t total = agents.size() * particles.size() * threads.size();
+  struct Cost {
+    std::size_t agents, particles;
+    unsigned threads;
+    double filter_ms, predict_ms;
+  };
+  std::vector<Cost> costs;
   for (std::size_t K : agents)
     for (std::size_t N : particles)
       for (unsigned T : threads) {
@@ -188,21 +205,39 @@ ScaleReport runScaleStudy(const ScaleOptions& o, const ScaleProgress& progress) 
         next.particles = N;
         next.threads = T;
         if (progress) progress(rep.results.size(), total, next);
-        // Estimate this configuration's step from the measured ones (cost ~ K N), and skip it above the cap.
-        double estimate = 0.0;
-        for (const ScaleResult& m : rep.results)
-          if (!m.skipped && m.threads == T && m.agents <= K && m.particles <= N)
-            estimate = std::max(estimate, (m.filter_ms_median + m.predict_ms_median) * static_cast<double>(K * N) /
-                                              static_cast<double>(m.agents * m.particles));
+        // Estimate this configuration's step from the nearest measured one with the same threads: the
+        // same K at the largest smaller N (the filter scales with N, the pruned prediction does not),
+        // else the same N at the largest smaller K (both scale about with K); skip it above the cap.
+        // (Skipped configurations count with their estimates, so the estimates chain.)
+        const Cost* same_k = nullptr;
+        const Cost* same_n = nullptr;
+        for (const Cost& m : costs) {
+          if (m.threads != T) continue;
+          if (m.agents == K && m.particles < N && (!same_k || m.particles > same_k->particles)) same_k = &m;
+          if (m.particles == N && m.agents < K && (!same_n || m.agents > same_n->agents)) same_n = &m;
+        }
+        Cost est{K, N, T, 0.0, 0.0};
+        if (same_k != nullptr) {
+          est.filter_ms = same_k->filter_ms * static_cast<double>(N) / static_cast<double>(same_k->particles);
+          est.predict_ms = same_k->predict_ms;
+        } else if (same_n != nullptr) {
+          const double f = static_cast<double>(K) / static_cast<double>(same_n->agents);
+          est.filter_ms = same_n->filter_ms * f;
+          est.predict_ms = same_n->predict_ms * f;
+        }
+        const double estimate = est.filter_ms + est.predict_ms;
         if (o.cap_ms > 0.0 && estimate > o.cap_ms) {
           next.skipped = true;
           std::ostringstream why;
           why << "estimated " << std::fixed << std::setprecision(0) << estimate << " ms per step > cap " << o.cap_ms << " ms";
           next.skip_reason = why.str();
           rep.results.push_back(next);
+          costs.push_back(est);
           continue;
         }
         rep.results.push_back(runScaleConfig(o, K, N, T));
+        const ScaleResult& done = rep.results.back();
+        costs.push_back({K, N, T, done.filter_ms_median, done.predict_ms_median});
       }
   // Speed-ups against the 1-thread run of the same (K, N).
   for (ScaleResult& r : rep.results) {
@@ -240,6 +275,9 @@ std::string toJson(const ScaleReport& rep) {
     } else {
       e.update({{"filter_ms_median", r.filter_ms_median},
                 {"filter_ms_p90", r.filter_ms_p90},
+                {"filter_phases_ms_median", {{"hypotheses", r.ms_hypotheses}, {"propagate", r.ms_propagate},
+                                             {"weight", r.ms_weight}, {"resample", r.ms_resample},
+                                             {"other", r.ms_other}}},
                 {"predict_ms_median", r.predict_ms_median},
                 {"predict_ms_p90", r.predict_ms_p90},
                 {"agent_particle_updates_per_s", r.updates_per_s},
@@ -262,18 +300,20 @@ std::string toCsv(const ScaleReport& rep) {
   std::ostringstream os;
   os << "agents,particles,threads,skipped,filter_ms_median,filter_ms_p90,predict_ms_median,predict_ms_p90,"
         "agent_particle_updates_per_s,ess_median,combinations_total,combinations_rolled_out,pruned_probability,"
-        "related_agents_mean,speedup_filter,speedup_total,fits_budget,wall_s\n";
+        "related_agents_mean,speedup_filter,speedup_total,fits_budget,wall_s,ms_hypotheses,ms_propagate,ms_weight,"
+        "ms_resample,ms_other\n";
   os << std::setprecision(6);
   for (const ScaleResult& r : rep.results) {
     os << r.agents << ',' << r.particles << ',' << r.threads << ',' << (r.skipped ? 1 : 0);
     if (r.skipped) {
-      os << ",,,,,,,,,,,,,,\n";
+      os << std::string(19, ',') << '\n';
       continue;
     }
     os << ',' << r.filter_ms_median << ',' << r.filter_ms_p90 << ',' << r.predict_ms_median << ',' << r.predict_ms_p90
        << ',' << r.updates_per_s << ',' << r.ess_median << ',' << r.combinations_total << ',' << r.combinations_rolled
        << ',' << r.pruned_probability << ',' << r.related_mean << ',' << r.speedup_filter << ',' << r.speedup_total
-       << ',' << (r.fits_budget ? 1 : 0) << ',' << r.wall_s << '\n';
+       << ',' << (r.fits_budget ? 1 : 0) << ',' << r.wall_s << ',' << r.ms_hypotheses << ',' << r.ms_propagate << ','
+       << r.ms_weight << ',' << r.ms_resample << ',' << r.ms_other << '\n';
   }
   return os.str();
 }

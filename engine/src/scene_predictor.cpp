@@ -62,6 +62,20 @@ Route extendRoute(const Map& map, const Route& route, double min_length_m) {
   return makeRoute(map, std::move(lanes), route.start_s_m);
 }
 
+void loadRolloutStart(const CombinationState& cs, kernels::ParticleStore& start, std::vector<kernels::ManeuverBits>& known) {
+  for (const auto& a : cs.agents) {
+    const std::size_t q = start.at(a.slot, 0);
+    start.x[q] = a.x;
+    start.y[q] = a.y;
+    start.theta[q] = a.theta;
+    start.v[q] = a.v;
+    start.route[q] = a.route < 0 ? kernels::ParticleStore::kNoRoute : static_cast<std::uint16_t>(a.route);
+    start.route_s[q] = a.route_s;
+    start.maneuver[q] = a.bits;
+    known[a.slot] = a.mask;
+  }
+}
+
 ScenePredictor::ScenePredictor(std::shared_ptr<const Map> map, FilterConfig config)
     : map_(map), filter_(std::move(map), std::move(config)) {}
 
@@ -78,7 +92,10 @@ ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
     throw InputError("predict: horizon " + std::to_string(options.horizon_s) + " s must be a positive whole multiple of dt_s = " +
                      std::to_string(dt) + " s");
   const auto steps = static_cast<std::size_t>(std::round(steps_f));
-  const auto& states = filter_.combinationStates();
+  // Only the combinations that are rolled out are built (with many agents there are as many
+  // combinations as particles).
+  const CombinationSelection selection = filter_.selectCombinations(options.min_probability, options.max_combinations);
+  const auto& states = selection.states;
   const auto intentions = filter_.intentions();
 
   std::vector<kernels::FixedPlan> fixed;
@@ -97,31 +114,45 @@ ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
   out.t0_s = t0;
   out.dt_s = dt;
   out.horizon_s = static_cast<double>(steps) * dt;
-  out.combinations_total = states.size();
-  std::vector<std::size_t> chosen;
-  for (std::size_t c = 0; c < states.size(); ++c) {
-    const bool keep = states[c].probability >= options.min_probability &&
-                      (options.max_combinations == 0 || chosen.size() < options.max_combinations);
-    if (keep) chosen.push_back(c);
-    else out.pruned_probability += states[c].probability;
-  }
+  out.combinations_total = selection.total;
+  out.pruned_probability = selection.pruned_probability;
+  std::vector<std::size_t> chosen(states.size());
+  for (std::size_t c = 0; c < states.size(); ++c) chosen[c] = c;
 
   // Rollout tables: every route hypothesis extended far enough for the horizon.
   const kernels::ParticleStore& particles = filter_.particles();
   const std::size_t K = particles.agents();
-  std::vector<std::vector<Route>> extended(K);
-  std::vector<detail::SlotRoutes> slots(K);
+  // The extension lengths are rounded up to 10 m so that the tables can be reused from one
+  // prediction to the next while the route sets stay the same (they only change at new lanes).
+  std::vector<double> key{static_cast<double>(K)};
+  std::vector<double> min_length(K, 0.0);
   for (const AgentIntention& it : intentions) {
     const std::size_t slot = filter_.slot(it.id);
     double v_max = it.mean_v;
     for (const Route& r : filter_.routes(it.id)) {
       for (LaneIndex l : r.lanes) v_max = std::max(v_max, map_->lane(l).speed_limit_mps);
     }
-    for (const Route& r : filter_.routes(it.id))
-      extended[slot].push_back(extendRoute(*map_, r, r.start_s_m + 80.0 + 1.2 * v_max * out.horizon_s));
-    slots[slot] = {true, filter_.tables().length_m[slot], &extended[slot]};
+    min_length[slot] = 10.0 * std::ceil((80.0 + 1.2 * v_max * out.horizon_s) / 10.0);
+    key.insert(key.end(), {-1.0, static_cast<double>(slot), min_length[slot], filter_.tables().length_m[slot]});
+    for (const Route& r : filter_.routes(it.id)) {
+      key.push_back(-2.0);
+      key.push_back(r.start_s_m);
+      for (LaneIndex l : r.lanes) key.push_back(static_cast<double>(l));
+    }
   }
-  const kernels::SceneTables tables = detail::buildSceneTables(*map_, slots, cfg.action);
+  if (!rollout_tables_ || key != rollout_key_) {
+    std::vector<std::vector<Route>> extended(K);
+    std::vector<detail::SlotRoutes> slots(K);
+    for (const AgentIntention& it : intentions) {
+      const std::size_t slot = filter_.slot(it.id);
+      for (const Route& r : filter_.routes(it.id))
+        extended[slot].push_back(extendRoute(*map_, r, r.start_s_m + min_length[slot]));
+      slots[slot] = {true, filter_.tables().length_m[slot], &extended[slot]};
+    }
+    rollout_tables_ = std::make_shared<const kernels::SceneTables>(detail::buildSceneTables(*map_, slots, cfg.action));
+    rollout_key_ = std::move(key);
+  }
+  const kernels::SceneTables& tables = *rollout_tables_;
 
   // Rollouts from the measurements: each agent's last measurement, with its arc length on every
   // route hypothesis.
@@ -146,23 +177,16 @@ ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
       const CombinationState& cs = states[chosen[c]];
       kernels::ParticleStore start(K, 1), scratch(K, 1);
       std::vector<kernels::ManeuverBits> known(K, 0);
+      loadRolloutStart(cs, start, known);
       for (const auto& a : cs.agents) {
+        const auto& z = measured[a.slot];
+        if (!z) continue;
         const std::size_t q = start.at(a.slot, 0);
-        start.x[q] = a.x;
-        start.y[q] = a.y;
-        start.theta[q] = a.theta;
-        start.v[q] = a.v;
-        start.route[q] = a.route < 0 ? kernels::ParticleStore::kNoRoute : static_cast<std::uint16_t>(a.route);
-        start.route_s[q] = a.route_s;
-        if (const auto& z = measured[a.slot]) {
-          start.x[q] = z->x;
-          start.y[q] = z->y;
-          start.theta[q] = z->theta;
-          start.v[q] = z->v;
-          if (a.route >= 0) start.route_s[q] = measured_s[a.slot][static_cast<std::size_t>(a.route)];
-        }
-        start.maneuver[q] = a.bits;
-        known[a.slot] = a.mask;
+        start.x[q] = z->x;
+        start.y[q] = z->y;
+        start.theta[q] = z->theta;
+        start.v[q] = z->v;
+        if (a.route >= 0) start.route_s[q] = measured_s[a.slot][static_cast<std::size_t>(a.route)];
       }
       kernels::PropagateParams p = pp;
       p.maneuver_known = known.data();
