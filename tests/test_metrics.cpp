@@ -424,3 +424,12 @@ TEST(Metrics, BadPredictionsAndArgumentsAreInputErrors) {
   no_sigma.sigma_m.clear();
   EXPECT_THROW(mixtureNll(prediction({no_sigma}), truth, 0.0, 0.4), InputError);
 }
+
+TEST(Metrics, QuantileInterpolatesBetweenOrderStatistics) {
+  EXPECT_EQ(interplay::quantile({}, 0.5), 0.0);
+  EXPECT_EQ(interplay::quantile({3.0, 1.0, 2.0}, 0.5), 2.0);
+  EXPECT_EQ(interplay::quantile({4.0, 1.0}, 0.5), 2.5);
+  EXPECT_EQ(interplay::quantile({1.0, 2.0, 3.0, 4.0, 5.0}, 0.99), 4.96);
+  EXPECT_EQ(interplay::quantile({7.0}, 0.99), 7.0);
+  EXPECT_EQ(interplay::quantile({1.0, 9.0}, 1.0), 9.0);
+}

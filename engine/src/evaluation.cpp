@@ -155,14 +155,6 @@ void addSample(MetricSet& set, const AgentPrediction& pred, std::span<const Traj
   }
 }
 
-double percentile(std::vector<double> values, double q) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const double pos = q * static_cast<double>(values.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, values.size() - 1);
-  return values[lo] + (pos - static_cast<double>(lo)) * (values[hi] - values[lo]);
-}
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -445,7 +437,7 @@ EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>
                      " s with " + horizonKey(min_h) + " s of truth after it");
   report.models[runtime_index].update_ms_steps = runtime_steps;
   report.ms_per_step_mean = report.models[runtime_index].update_ms.mean().value_or(0.0);
-  report.ms_per_step_p99 = percentile(runtime_steps, 0.99);
+  report.ms_per_step_p99 = quantile(runtime_steps, 0.99);
   report.agents_per_step_mean = report.steps ? agents_sum / static_cast<double>(report.steps) : 0.0;
   if (report.measurements > 0 && 2 * report.measurements_off_map > report.measurements)
     report.warnings.push_back("more than half of the measurements are off the map's lanes: does the map cover the tracks?");

@@ -3,6 +3,7 @@
 #include "interplay/config.hpp"
 #include "interplay/error.hpp"
 #include "interplay/json_map.hpp"
+#include "interplay/metrics.hpp"
 #include "interplay/scene_predictor.hpp"
 
 #include <nlohmann/json.hpp>
@@ -23,14 +24,6 @@ using nlohmann::json;
 
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
 
 constexpr double kSlotSpacing_m = 20.0;   // vehicles on one approach lane are this far apart
 constexpr double kFirstSlot_m = 12.0;     // the first one this far before the lane's end

@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <optional>
 #include <span>
+#include <vector>
 
 namespace interplay {
 
@@ -57,5 +58,9 @@ std::optional<double> mixtureNll(const AgentPrediction& prediction, std::span<co
 /// Paper eq. 6 against a one-hot truth: -log max(P(true route), floor). The floor (default 1e-3)
 /// keeps a zero estimate finite: the divergence is then at most log(1000) = 6.9 nats.
 double routeKl(std::span<const double> route_probabilities, std::size_t true_route, double floor = 1e-3);
+
+/// The q-quantile (0..1) of the values with linear interpolation between order statistics (q = 0.5:
+/// the median; 0.99: the p99 of run times); 0 for no values.
+double quantile(std::vector<double> values, double q);
 
 }  // namespace interplay
