@@ -269,6 +269,9 @@ EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>
         at_time[file.vehicles[t].points[p].timestamp_ms].emplace_back(t, p);
     }
     const std::int64_t t_first_ms = at_time.begin()->first, t_last_ms = at_time.rbegin()->first;
+    // timestamp = frame * period + offset, the same for every row (the reader checks it).
+    const TrackPoint& any = file.vehicles.front().points.front();
+    const std::int64_t frame_offset_ms = any.timestamp_ms - any.frame_id * file.frame_period_ms;
     const auto sample_ms = static_cast<std::int64_t>(std::llround(options.sample_period_s * 1000.0));
 
     std::vector<std::unique_ptr<Predictor>> models;
@@ -418,9 +421,7 @@ EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>
                 if (const AgentPrediction* p = prediction.agent(s.track->id)) sampled.agents.push_back(*p);
               InterpretCase c;
               c.case_id = static_cast<std::int64_t>(++case_id);
-              c.frame_id_t0 = file.vehicles[samples.front().track_index].points.front().frame_id +
-                              (now_ms - file.vehicles[samples.front().track_index].points.front().timestamp_ms) /
-                                  file.frame_period_ms;
+              c.frame_id_t0 = (now_ms - frame_offset_ms) / file.frame_period_ms;
               c.timestamp_ms_t0 = now_ms;
               c.frame_period_s = static_cast<double>(file.frame_period_ms) / 1000.0;
               writeInterpretCsv(*options.interpret_csv, sampled, c);
@@ -432,6 +433,7 @@ EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>
       if (options.progress) options.progress({std::min(frames_done, frames_total), frames_total, fi, files.size()});
     }
   }
+  if (options.progress) options.progress({frames_total, frames_total, files.empty() ? 0 : files.size() - 1, files.size()});
   if (report.samples == 0)
     throw InputError("eval: no samples: no vehicle was tracked for " + horizonKey(options.min_tracked_s) +
                      " s with " + horizonKey(min_h) + " s of truth after it");
