@@ -74,10 +74,11 @@ std::size_t countPedestrianFile(const std::string& vehicle_csv) {
 CLI::App* addEvalCommand(CLI::App& app, EvalCommand& cmd) {
   CLI::App* eval = app.add_subcommand(
       "eval",
-      "Evaluate the models on recorded INTERACTION tracks: replay every frame at the filter step, predict every 1 s\n"
-      "for every vehicle tracked >= 1 s, and compare with what it did (ML-FDE, weighted RMSE, minADE/minFDE@6,\n"
-      "INTERPRET miss rate, NLL, route KL against the route actually driven), on all samples and on the interacting\n"
-      "subset. Give --map and --tracks, or --dataset and --scenario. See docs/eval.md.");
+      "Evaluate the models on recorded INTERACTION tracks: replay them at the filter step (0.2 s: every second\n"
+      "10 Hz frame), predict every 1 s for every vehicle tracked >= 1 s, and compare with what it did (ML-FDE,\n"
+      "weighted RMSE, minADE/minFDE@6, INTERPRET miss rate, NLL, route KL against the route actually driven), on\n"
+      "all samples and on the interacting subset. Give --map and --tracks, or --dataset and --scenario. See\n"
+      "docs/eval.md.");
   eval->add_option("--map", cmd.map, "Lanelet2 OSM map (or .json / builtin:NAME)");
   eval->add_option("--origin", cmd.origin, "LAT,LON origin of the UTM projection (default 0,0, the INTERACTION convention)");
   eval->add_option("--tracks", cmd.tracks, "Track CSV (repeatable); each file is replayed on its own")->take_all();
