@@ -108,7 +108,13 @@ constexpr double kTimeEps_s = 1e-6;
 
 bool isSceneModel(const std::string& name) { return name == "interactive" || name == "map-based"; }
 
+void checkModelName(const std::string& name) {
+  if (isSceneModel(name) || name == "ctrv" || name == "cv") return;
+  throw InputError("eval: unknown model '" + name + "' (the models are: interactive, map-based, ctrv, cv)");
+}
+
 std::unique_ptr<Predictor> makeModel(const std::string& name, std::shared_ptr<const Map> map, const EvalOptions& options) {
+  checkModelName(name);
   if (isSceneModel(name)) {
     FilterConfig cfg = options.filter;
     cfg.action.interactions = name == "interactive";
@@ -118,9 +124,7 @@ std::unique_ptr<Predictor> makeModel(const std::string& name, std::shared_ptr<co
   BaselineConfig b = options.baseline;
   b.dt_s = options.filter.action.dt_s;
   b.agent_timeout_s = options.filter.agent_timeout_s;
-  if (name == "ctrv") return makeBaseline(BaselineModel::ConstantTurnRateAndVelocity, b);
-  if (name == "cv") return makeBaseline(BaselineModel::ConstantVelocity, b);
-  throw InputError("eval: unknown model '" + name + "' (the models are: interactive, map-based, ctrv, cv)");
+  return makeBaseline(name == "ctrv" ? BaselineModel::ConstantTurnRateAndVelocity : BaselineModel::ConstantVelocity, b);
 }
 
 bool isMultiple(double value, double step) {
@@ -187,7 +191,7 @@ EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>
   validate(options.filter);
   const double dt = options.filter.action.dt_s;
   if (options.models.empty()) throw InputError("eval: no models given");
-  for (const std::string& m : options.models) makeModel(m, map, options);  // names checked up front
+  for (const std::string& m : options.models) checkModelName(m);
   if (options.horizons_s.empty()) throw InputError("eval: no horizons given");
   for (double h : options.horizons_s)
     if (!isMultiple(h, dt))
