@@ -30,6 +30,7 @@ add_library(interplay_engine
   src/scene_tables_build.cpp
   src/scene_filter.cpp
   src/scene_predictor.cpp
+  src/trajectory.cpp
   src/metrics.cpp
   src/baselines.cpp
   src/prediction_io.cpp

@@ -1,5 +1,6 @@
 #include "interplay/error.hpp"
 #include "interplay/metrics.hpp"
+#include "interplay/trajectory.hpp"
 
 #include <gtest/gtest.h>
 

@@ -2,6 +2,7 @@
 
 #include "interplay/error.hpp"
 #include "interplay/geometry.hpp"
+#include "interplay/trajectory.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -14,41 +15,6 @@
 namespace interplay {
 
 namespace {
-
-// Predictions and recordings are stamped with floating-point sums of dt, so a query time that is
-// "at" a sample may miss it by rounding; this much slack is far below any sampling period we use.
-constexpr double kTimeTolerance_s = 1e-6;
-
-// Where t lies between two samples: value = (1 - f) * samples[i] + f * samples[j].
-struct Bracket {
-  std::size_t i = 0;
-  std::size_t j = 0;
-  double f = 0.0;
-};
-
-std::optional<Bracket> bracketAt(std::span<const TrajectoryPoint> trajectory, double t_s) {
-  if (trajectory.empty() || !std::isfinite(t_s)) return std::nullopt;
-  const double first = trajectory.front().t_s;
-  const double last = trajectory.back().t_s;
-  if (t_s < first - kTimeTolerance_s || t_s > last + kTimeTolerance_s) return std::nullopt;
-  const std::size_t n = trajectory.size();
-  if (t_s <= first) return Bracket{0, 0, 0.0};
-  if (t_s >= last) return Bracket{n - 1, n - 1, 0.0};
-  // first < t < last, so the first sample later than t exists and is not the first one; hence
-  // t_i <= t < t_j and the span is positive even with duplicated time stamps.
-  const auto later = std::upper_bound(trajectory.begin(), trajectory.end(), t_s,
-                                      [](double t, const TrajectoryPoint& p) { return t < p.t_s; });
-  const auto j = static_cast<std::size_t>(later - trajectory.begin());
-  const std::size_t i = j - 1;
-  const double span = trajectory[j].t_s - trajectory[i].t_s;
-  return Bracket{i, j, (t_s - trajectory[i].t_s) / span};
-}
-
-Vec2 positionOf(std::span<const TrajectoryPoint> trajectory, const Bracket& b) {
-  const TrajectoryPoint& p = trajectory[b.i];
-  const TrajectoryPoint& q = trajectory[b.j];
-  return Vec2((1.0 - b.f) * p.x + b.f * q.x, (1.0 - b.f) * p.y + b.f * q.y);
-}
 
 // The true state at the horizon for the miss frame. Headings are interpolated along the shorter arc
 // so that samples at +179 deg and -179 deg give 180 deg, not 0 deg.
@@ -123,7 +89,7 @@ std::optional<double> averageError(const AgentMode& mode, std::span<const Trajec
   double sum = 0.0;
   std::size_t count = 0;
   for (const TrajectoryPoint& p : mode.points) {
-    if (p.t_s <= t0_s + kTimeTolerance_s || p.t_s > t_end_s + kTimeTolerance_s) continue;
+    if (p.t_s <= t0_s + kTrajectoryTimeTolerance_s || p.t_s > t_end_s + kTrajectoryTimeTolerance_s) continue;
     const auto z = positionAt(truth, p.t_s);
     if (!z) continue;
     sum += (Vec2(p.x, p.y) - *z).norm();
@@ -133,7 +99,7 @@ std::optional<double> averageError(const AgentMode& mode, std::span<const Trajec
   return sum / static_cast<double>(count);
 }
 
-double sigmaAt(const AgentPrediction& prediction, std::size_t mode_index, const Bracket& b) {
+double sigmaAt(const AgentPrediction& prediction, std::size_t mode_index, const TimeBracket& b) {
   const AgentMode& mode = prediction.modes[mode_index];
   if (mode.sigma_m.size() != mode.points.size()) {
     throw InputError("metrics: " + agentLabel(prediction) + " mode " + std::to_string(mode_index) + " has " +
@@ -144,12 +110,6 @@ double sigmaAt(const AgentPrediction& prediction, std::size_t mode_index, const 
 }
 
 }  // namespace
-
-std::optional<Vec2> positionAt(std::span<const TrajectoryPoint> trajectory, double t_s) {
-  const auto b = bracketAt(trajectory, t_s);
-  if (!b) return std::nullopt;
-  return positionOf(trajectory, *b);
-}
 
 std::optional<double> mlFde(const AgentPrediction& prediction, std::span<const TrajectoryPoint> truth, double t0_s,
                             double horizon_s) {

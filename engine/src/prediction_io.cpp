@@ -1,7 +1,7 @@
 #include "interplay/prediction_io.hpp"
 
 #include "interplay/error.hpp"
-#include "interplay/metrics.hpp"
+#include "interplay/trajectory.hpp"
 
 #include <nlohmann/json.hpp>
 

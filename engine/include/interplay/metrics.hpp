@@ -13,10 +13,6 @@
 
 namespace interplay {
 
-/// Position at time t by linear interpolation between the points (sorted by time); nullopt outside
-/// [first t, last t] (a tolerance of 1e-6 s at both ends).
-std::optional<Vec2> positionAt(std::span<const TrajectoryPoint> trajectory, double t_s);
-
 /// Final displacement error of the most probable mode at t0 + horizon (m).
 std::optional<double> mlFde(const AgentPrediction& prediction, std::span<const TrajectoryPoint> truth, double t0_s,
                             double horizon_s);
