@@ -15,6 +15,7 @@ string(APPEND _content "};\nextern const int kBuiltinMapCount = sizeof(kBuiltinM
 file(CONFIGURE OUTPUT ${_builtin_cpp} CONTENT "${_content}" @ONLY)
 
 add_library(interplay_engine
+  src/types.cpp
   src/geometry.cpp
   src/map.cpp
   src/map_builder.cpp

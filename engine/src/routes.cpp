@@ -3,10 +3,19 @@
 #include "interplay/error.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <deque>
 #include <set>
 
 namespace interplay {
+
+namespace {
+
+double turning(const Lane& lane) {
+  return std::abs(wrapAngle(lane.centerline.headingAt(lane.length()) - lane.centerline.headingAt(0.0)));
+}
+
+}  // namespace
 
 std::size_t Route::laneAt(double s_m) const {
   if (lanes.empty()) return 0;
@@ -103,6 +112,22 @@ bool routeContinues(const Route& next, const Route& prev) {
   for (std::size_t i = 0; k + i < prev.lanes.size() && i < next.lanes.size(); ++i)
     if (prev.lanes[k + i] != next.lanes[i]) return false;
   return true;
+}
+
+Route extendRoute(const Map& map, const Route& route, double min_length_m) {
+  std::vector<LaneIndex> lanes = route.lanes;
+  double length = route.length();
+  for (int guard = 0; guard < 64 && length < min_length_m; ++guard) {
+    const Lane& last = map.lane(lanes.back());
+    if (last.successors.empty()) break;
+    LaneIndex best = last.successors.front();
+    for (LaneIndex s : last.successors)
+      if (turning(map.lane(s)) < turning(map.lane(best))) best = s;
+    lanes.push_back(best);
+    length += map.lane(best).length();
+  }
+  if (lanes.size() == route.lanes.size()) return route;
+  return makeRoute(map, std::move(lanes), route.start_s_m);
 }
 
 }  // namespace interplay

@@ -6,7 +6,6 @@
 #include "interplay/kernels/resample.hpp"
 #include "interplay/kernels/weight.hpp"
 #include "interplay/lane_matching.hpp"
-#include "interplay/scene_predictor.hpp"
 #include "scene_tables_build.hpp"
 
 #include <oneapi/tbb/blocked_range.h>

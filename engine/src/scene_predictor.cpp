@@ -14,10 +14,6 @@ namespace interplay {
 
 namespace {
 
-double turning(const Lane& lane) {
-  return std::abs(wrapAngle(lane.centerline.headingAt(lane.length()) - lane.centerline.headingAt(0.0)));
-}
-
 std::vector<PassingOrder> ordersOf(const std::vector<CombinationState::Agent>& agents, kernels::ManeuverBits mask,
                                    kernels::ManeuverBits bits) {
   std::vector<PassingOrder> out;
@@ -39,28 +35,6 @@ kernels::Kinematics planAt(const std::vector<TrajectoryPoint>& plan, double t) {
 }
 
 }  // namespace
-
-const AgentPrediction* ScenePrediction::agent(AgentId id) const {
-  for (const AgentPrediction& a : agents)
-    if (a.id == id) return &a;
-  return nullptr;
-}
-
-Route extendRoute(const Map& map, const Route& route, double min_length_m) {
-  std::vector<LaneIndex> lanes = route.lanes;
-  double length = route.length();
-  for (int guard = 0; guard < 64 && length < min_length_m; ++guard) {
-    const Lane& last = map.lane(lanes.back());
-    if (last.successors.empty()) break;
-    LaneIndex best = last.successors.front();
-    for (LaneIndex s : last.successors)
-      if (turning(map.lane(s)) < turning(map.lane(best))) best = s;
-    lanes.push_back(best);
-    length += map.lane(best).length();
-  }
-  if (lanes.size() == route.lanes.size()) return route;
-  return makeRoute(map, std::move(lanes), route.start_s_m);
-}
 
 void loadRolloutStart(const CombinationState& cs, kernels::ParticleStore& start, std::vector<kernels::ManeuverBits>& known) {
   for (const auto& a : cs.agents) {

@@ -40,6 +40,10 @@ struct Route {
 /// not follow its predecessor or an index is out of range.
 Route makeRoute(const Map& map, std::vector<LaneIndex> lanes, double start_s_m = 0.0);
 
+/// Beyond its route hypothesis (l_H ahead) a rollout needs more road: the route extended by the
+/// straightest successor lane, repeatedly, until it is at least min_length_m long or ends.
+Route extendRoute(const Map& map, const Route& route, double min_length_m);
+
 /// Knobs of the route search.
 struct RouteSearchOptions {
   double horizon_m = 30.0;       ///< l_H: metric length of a route ahead of the start position

@@ -13,10 +13,6 @@
 
 namespace interplay {
 
-/// Beyond its route hypothesis (l_H ahead) a rollout needs more road: the route extended by the
-/// straightest successor lane, repeatedly, until it is at least min_length_m long or ends.
-Route extendRoute(const Map& map, const Route& route, double min_length_m);
-
 /// Writes a combination's mean state into particle 0 of `start` (one particle, the filter's agent
 /// slots) and which passing orders are hypotheses into `known` (one entry per slot): the start of
 /// its rollout.
