@@ -7,6 +7,7 @@
 
 #include "interplay/error.hpp"
 #include "interplay/geometry.hpp"
+#include "interplay/scene_filter.hpp"
 
 #include <Eigen/Dense>
 

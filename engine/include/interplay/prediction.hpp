@@ -2,8 +2,6 @@
 // Predictions: the common result type of every model (interactive, map-based, CTRV, CV), and the
 // interface they share so that evaluations can treat them alike.
 
-#include "interplay/map.hpp"
-#include "interplay/scene_filter.hpp"
 #include "interplay/types.hpp"
 
 #include <cstddef>
