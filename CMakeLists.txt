@@ -38,6 +38,23 @@ if(INTERPLAY_WERROR)
   target_compile_options(interplay_warnings INTERFACE -Werror)
 endif()
 
+# One static library per module (the kernels and each folder of engine/), named interplay_NAME, with
+# its headers in NAME/include. It links the modules it USES (the ones directly below it) PUBLIC and
+# so sees their headers, and no other module's: an include that runs the wrong way does not compile.
+# The uses are recorded for the include-direction check (tests/CMakeLists.txt).
+function(interplay_module name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "SOURCES;USES;PUBLIC;PRIVATE")
+  add_library(interplay_${name} ${arg_SOURCES})
+  add_library(interplay::${name} ALIAS interplay_${name})
+  target_include_directories(interplay_${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  list(TRANSFORM arg_USES PREPEND interplay_ OUTPUT_VARIABLE used_targets)
+  target_link_libraries(interplay_${name} PUBLIC ${used_targets} ${arg_PUBLIC} PRIVATE ${arg_PRIVATE} interplay_warnings)
+  set_property(GLOBAL APPEND PROPERTY INTERPLAY_MODULES ${name})
+  set_property(GLOBAL PROPERTY INTERPLAY_MODULE_${name}_USES "${arg_USES}")
+  file(RELATIVE_PATH folder ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
+  set_property(GLOBAL PROPERTY INTERPLAY_MODULE_${name}_FOLDER "${folder}")
+endfunction()
+
 add_subdirectory(kernels)
 add_subdirectory(engine)
 add_subdirectory(tools)

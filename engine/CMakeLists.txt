@@ -1,3 +1,5 @@
+add_subdirectory(core)
+
 # The built-in JSON maps are compiled into the library, so the program needs nothing at run time.
 set(INTERPLAY_BUILTIN_MAPS intersection4 tjunction roundabout grid)
 set(_builtin_cpp ${CMAKE_CURRENT_BINARY_DIR}/builtin_maps_data.cpp)
@@ -15,8 +17,6 @@ string(APPEND _content "};\nextern const int kBuiltinMapCount = sizeof(kBuiltinM
 file(CONFIGURE OUTPUT ${_builtin_cpp} CONTENT "${_content}" @ONLY)
 
 add_library(interplay_engine
-  src/types.cpp
-  src/geometry.cpp
   src/map.cpp
   src/map_builder.cpp
   src/osm_loader.cpp
@@ -49,7 +49,7 @@ target_include_directories(interplay_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_include_directories(interplay_engine PRIVATE ${GeographicLib_INCLUDE_DIRS})
 target_link_libraries(interplay_engine
-  PUBLIC Eigen3::Eigen interplay::kernels TBB::tbb
+  PUBLIC interplay_core Eigen3::Eigen interplay::kernels TBB::tbb
   PRIVATE pugixml::pugixml nlohmann_json::nlohmann_json ${GeographicLib_LIBRARIES} interplay_warnings)
 target_compile_definitions(interplay_engine PRIVATE INTERPLAY_VERSION="${PROJECT_VERSION}")
 
@@ -62,14 +62,18 @@ set_target_properties(interplay_shared PROPERTIES
   OUTPUT_NAME interplay EXPORT_NAME interplay
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 target_include_directories(interplay_shared PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/core/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(interplay_shared PUBLIC cxx_std_20)
-target_link_libraries(interplay_shared PRIVATE $<LINK_LIBRARY:WHOLE_ARCHIVE,interplay_engine> interplay_warnings)
+# Every object of the modules goes in whole (the modules link each other normally, so the feature
+# is set for the whole link rather than on one link item).
+set_property(TARGET interplay_shared PROPERTY LINK_LIBRARY_OVERRIDE "WHOLE_ARCHIVE,interplay_core,interplay_engine")
+target_link_libraries(interplay_shared PRIVATE interplay_engine interplay_warnings)
 
 set(INTERPLAY_PUBLIC_HEADERS
-  include/interplay/types.hpp include/interplay/engine.hpp include/interplay/error.hpp
-  include/interplay/interplay_c.h)
+  core/include/interplay/types.hpp core/include/interplay/error.hpp
+  include/interplay/engine.hpp include/interplay/interplay_c.h)
 install(FILES ${INTERPLAY_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/interplay)
 install(TARGETS interplay_shared EXPORT interplayTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

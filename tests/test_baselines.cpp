@@ -3,8 +3,8 @@
 // the output is deterministic.
 
 #include "interplay/baselines.hpp"
+#include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"
-#include "interplay/geometry.hpp"
 
 #include <gtest/gtest.h>
 

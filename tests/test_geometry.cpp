@@ -1,5 +1,5 @@
+#include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"
-#include "interplay/geometry.hpp"
 
 #include <gtest/gtest.h>
 

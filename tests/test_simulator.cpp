@@ -4,8 +4,8 @@
 
 #include "interplay/simulator.hpp"
 
+#include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"
-#include "interplay/geometry.hpp"
 #include "interplay/json_map.hpp"
 #include "interplay/routes.hpp"
 

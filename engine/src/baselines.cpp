@@ -5,8 +5,8 @@
 
 #include "interplay/baselines.hpp"
 
+#include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"
-#include "interplay/geometry.hpp"
 #include "interplay/scene_filter.hpp"
 
 #include <Eigen/Dense>

@@ -1,7 +1,7 @@
 #include "interplay/metrics.hpp"
 
+#include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"
-#include "interplay/geometry.hpp"
 #include "interplay/trajectory.hpp"
 
 #include <algorithm>

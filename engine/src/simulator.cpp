@@ -50,8 +50,8 @@
 
 #include "interplay/simulator.hpp"
 
+#include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"
-#include "interplay/geometry.hpp"
 #include "interplay/kernels/random.hpp"
 #include "interplay/route_relations.hpp"
 #include "interplay/routes.hpp"

@@ -3,7 +3,7 @@
 // and the pairs of lanes whose areas overlap. Built once by a MapBuilder (from OSM or JSON) and then
 // immutable; lanes are addressed by dense LaneIndex, and carry their source id (OSM lanelet id).
 
-#include "interplay/geometry.hpp"
+#include "interplay/core/geometry.hpp"
 #include "interplay/types.hpp"
 
 #include <cstdint>

@@ -2,7 +2,7 @@
 // Reading a trajectory (a predicted mode's points, a recorded track) at any time between its
 // samples, by linear interpolation. Shared by the prediction output and the metrics.
 
-#include "interplay/geometry.hpp"
+#include "interplay/core/geometry.hpp"
 #include "interplay/types.hpp"
 
 #include <cstddef>

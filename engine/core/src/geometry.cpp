@@ -1,4 +1,4 @@
-#include "interplay/geometry.hpp"
+#include "interplay/core/geometry.hpp"
 
 #include "interplay/error.hpp"
 
