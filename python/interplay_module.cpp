@@ -3,7 +3,7 @@
 
 #include "interplay/engine.hpp"
 #include "interplay/error.hpp"
-#include "interplay/map_io.hpp"
+#include "interplay/map/map_io.hpp"
 #include "interplay/metrics.hpp"
 
 #include <pybind11/numpy.h>

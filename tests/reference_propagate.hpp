@@ -4,7 +4,7 @@
 // particle and agent, without the kernel's flattened tables or local projections.
 
 #include "interplay/kernels/propagate.hpp"
-#include "interplay/map.hpp"
+#include "interplay/map/map.hpp"
 #include "interplay/routes.hpp"
 
 #include <vector>

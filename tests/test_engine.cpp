@@ -3,7 +3,7 @@
 
 #include "interplay/engine.hpp"
 #include "interplay/error.hpp"
-#include "interplay/json_map.hpp"
+#include "interplay/map/json_map.hpp"
 #include "interplay/scene_filter.hpp"
 
 #include <gtest/gtest.h>

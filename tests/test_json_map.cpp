@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "interplay/error.hpp"
-#include "interplay/json_map.hpp"
+#include "interplay/map/json_map.hpp"
 
 namespace interplay {
 namespace {

@@ -8,7 +8,7 @@
 //          lane 5 crosses lane 2 at x = 15
 
 #include "interplay/error.hpp"
-#include "interplay/map_builder.hpp"
+#include "interplay/map/map_builder.hpp"
 
 #include <gtest/gtest.h>
 

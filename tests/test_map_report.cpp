@@ -1,8 +1,8 @@
 // The map summary behind `interplay map`, its JSON form, and the SVG drawing.
 
-#include "interplay/json_map.hpp"
+#include "interplay/map/json_map.hpp"
+#include "interplay/map/svg.hpp"
 #include "interplay/map_report.hpp"
-#include "interplay/svg.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -1,4 +1,4 @@
-#include "interplay/osm_loader.hpp"
+#include "interplay/map/osm_loader.hpp"
 
 #include "interplay/error.hpp"
 #include "test_support.hpp"

@@ -4,7 +4,7 @@
 
 #include "interplay/error.hpp"
 #include "interplay/experiments.hpp"
-#include "interplay/json_map.hpp"
+#include "interplay/map/json_map.hpp"
 #include "interplay/reproduce.hpp"
 
 #include <gtest/gtest.h>

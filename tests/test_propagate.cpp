@@ -3,10 +3,10 @@
 // from the south (minor road), V1 from the west and V2 from the east (main road).
 
 #include "../engine/src/scene_tables_build.hpp"
-#include "interplay/json_map.hpp"
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/kernels/random.hpp"
 #include "interplay/lane_matching.hpp"
+#include "interplay/map/json_map.hpp"
 #include "reference_propagate.hpp"
 
 #include <gtest/gtest.h>

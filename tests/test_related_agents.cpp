@@ -3,10 +3,10 @@
 // and the action bounds computed through them equal the bounds of the scan over all agents.
 
 #include "../engine/src/scene_tables_build.hpp"
-#include "interplay/json_map.hpp"
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/kernels/random.hpp"
 #include "interplay/lane_matching.hpp"
+#include "interplay/map/json_map.hpp"
 #include "interplay/scene_predictor.hpp"
 
 #include <gtest/gtest.h>

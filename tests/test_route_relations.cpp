@@ -1,8 +1,8 @@
 // Route relations and conflict areas on the built-in 4-way intersection (drawing in
 // test_routes.cpp) and on tiny crossings built in code for the rule cases.
 
-#include "interplay/json_map.hpp"
-#include "interplay/map_builder.hpp"
+#include "interplay/map/json_map.hpp"
+#include "interplay/map/map_builder.hpp"
 #include "interplay/route_relations.hpp"
 
 #include <gtest/gtest.h>

@@ -11,7 +11,7 @@
 // straight (north), 114 turns left (west).
 
 #include "interplay/error.hpp"
-#include "interplay/json_map.hpp"
+#include "interplay/map/json_map.hpp"
 #include "interplay/routes.hpp"
 
 #include <gtest/gtest.h>

@@ -2,7 +2,7 @@
 // intention estimates on scripted drives, recovery from bad situations, bad input, determinism.
 
 #include "interplay/error.hpp"
-#include "interplay/json_map.hpp"
+#include "interplay/map/json_map.hpp"
 #include "interplay/scene_filter.hpp"
 #include "scene_support.hpp"
 

@@ -3,8 +3,8 @@
 
 #include "../engine/src/scene_tables_build.hpp"
 #include "interplay/error.hpp"
-#include "interplay/json_map.hpp"
 #include "interplay/kernels/rollout.hpp"
+#include "interplay/map/json_map.hpp"
 #include "interplay/scene_predictor.hpp"
 #include "scene_support.hpp"
 

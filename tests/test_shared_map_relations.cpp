@@ -1,7 +1,7 @@
 // Conflict relations on the shared INTERACTION maps, checked by hand against the drawings
 // (`interplay map --map FILE --svg OUT`). Skipped when ../shared/data is absent.
 
-#include "interplay/map_io.hpp"
+#include "interplay/map/map_io.hpp"
 #include "interplay/route_relations.hpp"
 #include "test_support.hpp"
 

@@ -6,7 +6,7 @@
 
 #include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"
-#include "interplay/json_map.hpp"
+#include "interplay/map/json_map.hpp"
 #include "interplay/routes.hpp"
 
 #include <gtest/gtest.h>

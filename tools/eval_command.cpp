@@ -4,7 +4,7 @@
 #include "interplay/config.hpp"
 #include "interplay/error.hpp"
 #include "interplay/evaluation.hpp"
-#include "interplay/map_io.hpp"
+#include "interplay/map/map_io.hpp"
 #include "interplay/tracks.hpp"
 
 #include <algorithm>

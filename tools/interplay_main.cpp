@@ -3,11 +3,11 @@
 #include "cli_common.hpp"
 #include "eval_command.hpp"
 #include "interplay/error.hpp"
-#include "interplay/reproduce.hpp"
-#include "interplay/json_map.hpp"
-#include "interplay/map_io.hpp"
+#include "interplay/map/json_map.hpp"
+#include "interplay/map/map_io.hpp"
+#include "interplay/map/svg.hpp"
 #include "interplay/map_report.hpp"
-#include "interplay/svg.hpp"
+#include "interplay/reproduce.hpp"
 #include "scale_command.hpp"
 
 #include <CLI/CLI.hpp>

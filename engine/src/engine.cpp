@@ -2,7 +2,7 @@
 
 #include "interplay/config.hpp"
 #include "interplay/error.hpp"
-#include "interplay/map_io.hpp"
+#include "interplay/map/map_io.hpp"
 #include "interplay/scene_predictor.hpp"
 
 #include <algorithm>

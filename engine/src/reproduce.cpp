@@ -1,7 +1,7 @@
 #include "interplay/reproduce.hpp"
 
 #include "interplay/error.hpp"
-#include "interplay/json_map.hpp"
+#include "interplay/map/json_map.hpp"
 
 #include <nlohmann/json.hpp>
 

@@ -2,7 +2,7 @@
 
 #include "interplay/config.hpp"
 #include "interplay/error.hpp"
-#include "interplay/json_map.hpp"
+#include "interplay/map/json_map.hpp"
 #include "interplay/metrics.hpp"
 #include "interplay/scene_predictor.hpp"
 

@@ -6,7 +6,7 @@
 // drove, for all samples and for the interacting subset.
 #include "interplay/baselines.hpp"
 #include "interplay/config.hpp"
-#include "interplay/map.hpp"
+#include "interplay/map/map.hpp"
 #include "interplay/prediction.hpp"
 #include "interplay/routes.hpp"
 #include "interplay/tracks.hpp"

@@ -1,7 +1,7 @@
 #pragma once
 // Matching a vehicle pose to the lanes it may be driving on.
 
-#include "interplay/map.hpp"
+#include "interplay/map/map.hpp"
 
 #include <numbers>
 #include <vector>

@@ -1,7 +1,7 @@
 #pragma once
 // A summary of a loaded map: what `interplay map` prints, as text or as one JSON object.
 
-#include "interplay/map.hpp"
+#include "interplay/map/map.hpp"
 #include "interplay/routes.hpp"
 
 #include <cstddef>

@@ -2,7 +2,7 @@
 // How two routes relate: identical, merging, diverging and crossing parts, and the conflict areas
 // where the passing order of two agents matters, with who has right of way there.
 
-#include "interplay/map.hpp"
+#include "interplay/map/map.hpp"
 #include "interplay/routes.hpp"
 
 #include <vector>

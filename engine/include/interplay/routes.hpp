@@ -3,7 +3,7 @@
 // geometry and the profiles the action model reads along them.
 
 #include "interplay/lane_matching.hpp"
-#include "interplay/map.hpp"
+#include "interplay/map/map.hpp"
 
 #include <cstddef>
 #include <vector>

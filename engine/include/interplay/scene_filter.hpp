@@ -6,7 +6,7 @@
 #include "interplay/config.hpp"
 #include "interplay/kernels/particle_store.hpp"
 #include "interplay/kernels/scene_tables.hpp"
-#include "interplay/map.hpp"
+#include "interplay/map/map.hpp"
 #include "interplay/routes.hpp"
 #include "interplay/types.hpp"
 

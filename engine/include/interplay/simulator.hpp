@@ -4,7 +4,7 @@
 // car following (Gipps-style safe speed), curve speed, stop/yield behaviour and gap acceptance,
 // with its own parameters and a little randomness per driver.
 
-#include "interplay/map.hpp"
+#include "interplay/map/map.hpp"
 #include "interplay/prediction.hpp"
 #include "interplay/scene_filter.hpp"
 

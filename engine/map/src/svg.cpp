@@ -1,4 +1,4 @@
-#include "interplay/svg.hpp"
+#include "interplay/map/svg.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "interplay/json_map.hpp"
+#include "interplay/map/json_map.hpp"
 
 #include <algorithm>
 #include <charconv>

@@ -1,8 +1,8 @@
 #pragma once
 // Lanelet2 OSM maps as the INTERACTION dataset and the Lanelet2 project write them.
 
-#include "interplay/map.hpp"
-#include "interplay/map_builder.hpp"
+#include "interplay/map/map.hpp"
+#include "interplay/map/map_builder.hpp"
 
 #include <string>
 

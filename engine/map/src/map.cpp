@@ -1,4 +1,4 @@
-#include "interplay/map.hpp"
+#include "interplay/map/map.hpp"
 
 #include "interplay/error.hpp"
 

@@ -1,8 +1,8 @@
 #pragma once
 // One entry point for every map source: Lanelet2 OSM files, interplay JSON files, built-in maps.
 
-#include "interplay/map.hpp"
-#include "interplay/map_builder.hpp"
+#include "interplay/map/map.hpp"
+#include "interplay/map/map_builder.hpp"
 
 #include <string>
 

@@ -3,7 +3,7 @@
 // centrelines and polygons, derives connectivity, finds stop lines and lane overlaps. Everything
 // it repairs or skips is recorded in the map's diagnostics, naming the source and the lane id.
 
-#include "interplay/map.hpp"
+#include "interplay/map/map.hpp"
 
 #include <optional>
 #include <string>

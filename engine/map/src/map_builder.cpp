@@ -1,4 +1,4 @@
-#include "interplay/map_builder.hpp"
+#include "interplay/map/map_builder.hpp"
 
 #include "interplay/error.hpp"
 

@@ -1,8 +1,8 @@
-#include "interplay/map_io.hpp"
+#include "interplay/map/map_io.hpp"
 
 #include "interplay/error.hpp"
-#include "interplay/json_map.hpp"
-#include "interplay/osm_loader.hpp"
+#include "interplay/map/json_map.hpp"
+#include "interplay/map/osm_loader.hpp"
 
 #include <algorithm>
 #include <filesystem>

@@ -2,8 +2,8 @@
 // interplay's own small JSON map format (documented in docs/map_format.md), used for the built-in
 // maps and for test maps.
 
-#include "interplay/map.hpp"
-#include "interplay/map_builder.hpp"
+#include "interplay/map/map.hpp"
+#include "interplay/map/map_builder.hpp"
 
 #include <string>
 #include <string_view>

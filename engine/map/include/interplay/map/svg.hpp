@@ -1,7 +1,7 @@
 #pragma once
 // Drawing a map as SVG so that a person can check lanes, conflict areas and rules by eye.
 
-#include "interplay/map.hpp"
+#include "interplay/map/map.hpp"
 
 #include <string>
 
