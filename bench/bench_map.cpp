@@ -1,11 +1,11 @@
 // Benchmarks of the map layer: loading, lane matching, route search and route relations.
 // These run once per map or once per agent and step; they are not the particle hot loops.
 
-#include "interplay/lane_matching.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/map/map_io.hpp"
-#include "interplay/route_relations.hpp"
-#include "interplay/routes.hpp"
+#include "interplay/routing/lane_matching.hpp"
+#include "interplay/routing/route_relations.hpp"
+#include "interplay/routing/routes.hpp"
 
 #include <benchmark/benchmark.h>
 

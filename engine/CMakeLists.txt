@@ -1,12 +1,9 @@
 # The modules, lowest first; each links only the modules below it (interplay_module()).
 add_subdirectory(core)
 add_subdirectory(map)
+add_subdirectory(routing)
 
 add_library(interplay_engine
-  src/lane_matching.cpp
-  src/routes.cpp
-  src/route_relations.cpp
-  src/map_report.cpp
   src/config.cpp
   src/scene_tables_build.cpp
   src/scene_filter.cpp
@@ -27,7 +24,7 @@ add_library(interplay::engine ALIAS interplay_engine)
 target_include_directories(interplay_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(interplay_engine
-  PUBLIC interplay_map Eigen3::Eigen interplay::kernels TBB::tbb
+  PUBLIC interplay_routing Eigen3::Eigen interplay::kernels TBB::tbb
   PRIVATE nlohmann_json::nlohmann_json interplay_warnings)
 target_compile_definitions(interplay_engine PRIVATE INTERPLAY_VERSION="${PROJECT_VERSION}")
 
@@ -46,7 +43,7 @@ target_include_directories(interplay_shared PUBLIC
 target_compile_features(interplay_shared PUBLIC cxx_std_20)
 # Every object of the modules goes in whole (the modules link each other normally, so the feature
 # is set for the whole link rather than on one link item).
-set_property(TARGET interplay_shared PROPERTY LINK_LIBRARY_OVERRIDE "WHOLE_ARCHIVE,interplay_core,interplay_map,interplay_engine")
+set_property(TARGET interplay_shared PROPERTY LINK_LIBRARY_OVERRIDE "WHOLE_ARCHIVE,interplay_core,interplay_map,interplay_routing,interplay_engine")
 target_link_libraries(interplay_shared PRIVATE interplay_engine interplay_warnings)
 
 set(INTERPLAY_PUBLIC_HEADERS

@@ -1,7 +1,7 @@
 #include "reference_propagate.hpp"
 
 #include "interplay/kernels/random.hpp"
-#include "interplay/route_relations.hpp"
+#include "interplay/routing/route_relations.hpp"
 
 #include <algorithm>
 #include <cmath>

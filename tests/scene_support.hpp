@@ -2,7 +2,7 @@
 // Scripted ground truth for filter tests: agents driving along known routes with a given arc
 // length over time, measured exactly (the filter's own noise model does the rest).
 
-#include "interplay/routes.hpp"
+#include "interplay/routing/routes.hpp"
 #include "interplay/scene_filter.hpp"
 
 #include <functional>

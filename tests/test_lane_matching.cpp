@@ -1,7 +1,7 @@
 // Matching poses to lanes on the built-in 4-way intersection (drawing in test_routes.cpp).
 
-#include "interplay/lane_matching.hpp"
 #include "interplay/map/json_map.hpp"
+#include "interplay/routing/lane_matching.hpp"
 
 #include <gtest/gtest.h>
 

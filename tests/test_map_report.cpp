@@ -2,7 +2,7 @@
 
 #include "interplay/map/json_map.hpp"
 #include "interplay/map/svg.hpp"
-#include "interplay/map_report.hpp"
+#include "interplay/routing/map_report.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

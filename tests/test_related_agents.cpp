@@ -5,8 +5,8 @@
 #include "../engine/src/scene_tables_build.hpp"
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/kernels/random.hpp"
-#include "interplay/lane_matching.hpp"
 #include "interplay/map/json_map.hpp"
+#include "interplay/routing/lane_matching.hpp"
 #include "interplay/scene_predictor.hpp"
 
 #include <gtest/gtest.h>

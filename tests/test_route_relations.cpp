@@ -3,7 +3,7 @@
 
 #include "interplay/map/json_map.hpp"
 #include "interplay/map/map_builder.hpp"
-#include "interplay/route_relations.hpp"
+#include "interplay/routing/route_relations.hpp"
 
 #include <gtest/gtest.h>
 

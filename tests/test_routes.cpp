@@ -12,7 +12,7 @@
 
 #include "interplay/error.hpp"
 #include "interplay/map/json_map.hpp"
-#include "interplay/routes.hpp"
+#include "interplay/routing/routes.hpp"
 
 #include <gtest/gtest.h>
 

@@ -2,7 +2,7 @@
 // (`interplay map --map FILE --svg OUT`). Skipped when ../shared/data is absent.
 
 #include "interplay/map/map_io.hpp"
-#include "interplay/route_relations.hpp"
+#include "interplay/routing/route_relations.hpp"
 #include "test_support.hpp"
 
 #include <algorithm>

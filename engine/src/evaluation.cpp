@@ -1,9 +1,9 @@
 #include "interplay/evaluation.hpp"
 
 #include "interplay/error.hpp"
-#include "interplay/lane_matching.hpp"
 #include "interplay/metrics.hpp"
 #include "interplay/prediction_io.hpp"
+#include "interplay/routing/lane_matching.hpp"
 #include "interplay/scene_predictor.hpp"
 
 #include <nlohmann/json.hpp>

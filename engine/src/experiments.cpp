@@ -2,8 +2,8 @@
 
 #include "interplay/baselines.hpp"
 #include "interplay/error.hpp"
-#include "interplay/lane_matching.hpp"
 #include "interplay/metrics.hpp"
+#include "interplay/routing/lane_matching.hpp"
 #include "interplay/scene_predictor.hpp"
 
 #include <algorithm>

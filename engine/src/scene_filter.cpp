@@ -5,7 +5,7 @@
 #include "interplay/kernels/random.hpp"
 #include "interplay/kernels/resample.hpp"
 #include "interplay/kernels/weight.hpp"
-#include "interplay/lane_matching.hpp"
+#include "interplay/routing/lane_matching.hpp"
 #include "scene_tables_build.hpp"
 
 #include <oneapi/tbb/blocked_range.h>

@@ -1,6 +1,6 @@
 #include "scene_tables_build.hpp"
 
-#include "interplay/route_relations.hpp"
+#include "interplay/routing/route_relations.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -4,7 +4,7 @@
 #include "interplay/kernels/action_model.hpp"
 #include "interplay/kernels/scene_tables.hpp"
 #include "interplay/map/map.hpp"
-#include "interplay/routes.hpp"
+#include "interplay/routing/routes.hpp"
 
 #include <vector>
 

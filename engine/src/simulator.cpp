@@ -53,8 +53,8 @@
 #include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"
 #include "interplay/kernels/random.hpp"
-#include "interplay/route_relations.hpp"
-#include "interplay/routes.hpp"
+#include "interplay/routing/route_relations.hpp"
+#include "interplay/routing/routes.hpp"
 
 #include <nlohmann/json.hpp>
 

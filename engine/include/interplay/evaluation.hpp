@@ -8,7 +8,7 @@
 #include "interplay/config.hpp"
 #include "interplay/map/map.hpp"
 #include "interplay/prediction.hpp"
-#include "interplay/routes.hpp"
+#include "interplay/routing/routes.hpp"
 #include "interplay/tracks.hpp"
 
 #include <cstddef>

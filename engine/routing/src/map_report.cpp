@@ -1,4 +1,4 @@
-#include "interplay/map_report.hpp"
+#include "interplay/routing/map_report.hpp"
 
 #include <nlohmann/json.hpp>
 

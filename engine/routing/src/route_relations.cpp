@@ -1,4 +1,4 @@
-#include "interplay/route_relations.hpp"
+#include "interplay/routing/route_relations.hpp"
 
 #include <algorithm>
 #include <cmath>

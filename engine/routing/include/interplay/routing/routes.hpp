@@ -2,8 +2,8 @@
 // Routes: lane sequences found by breadth-first search on the lane graph, with their concatenated
 // geometry and the profiles the action model reads along them.
 
-#include "interplay/lane_matching.hpp"
 #include "interplay/map/map.hpp"
+#include "interplay/routing/lane_matching.hpp"
 
 #include <cstddef>
 #include <vector>

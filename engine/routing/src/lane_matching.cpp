@@ -1,4 +1,4 @@
-#include "interplay/lane_matching.hpp"
+#include "interplay/routing/lane_matching.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "interplay/routes.hpp"
+#include "interplay/routing/routes.hpp"
 
 #include "interplay/error.hpp"
 
