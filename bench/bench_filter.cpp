@@ -3,6 +3,7 @@
 // intersection, N = 1000 (or the N argument), for 1 and 2 threads; plus the random-number floor of
 // one agent-particle update and a large scene (K = 32 on the grid map).
 
+#include "interplay/filter/scene_filter.hpp"
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/kernels/random.hpp"
 #include "interplay/kernels/resample.hpp"
@@ -10,7 +11,6 @@
 #include "interplay/kernels/weight.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/scaling.hpp"
-#include "interplay/scene_filter.hpp"
 #include "interplay/scene_predictor.hpp"
 
 #include <benchmark/benchmark.h>

@@ -2,11 +2,9 @@
 add_subdirectory(core)
 add_subdirectory(map)
 add_subdirectory(routing)
+add_subdirectory(filter)
 
 add_library(interplay_engine
-  src/config.cpp
-  src/scene_tables_build.cpp
-  src/scene_filter.cpp
   src/scene_predictor.cpp
   src/trajectory.cpp
   src/metrics.cpp
@@ -24,7 +22,7 @@ add_library(interplay::engine ALIAS interplay_engine)
 target_include_directories(interplay_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(interplay_engine
-  PUBLIC interplay_routing Eigen3::Eigen interplay::kernels TBB::tbb
+  PUBLIC interplay_filter Eigen3::Eigen interplay::kernels TBB::tbb
   PRIVATE nlohmann_json::nlohmann_json interplay_warnings)
 target_compile_definitions(interplay_engine PRIVATE INTERPLAY_VERSION="${PROJECT_VERSION}")
 
@@ -43,7 +41,7 @@ target_include_directories(interplay_shared PUBLIC
 target_compile_features(interplay_shared PUBLIC cxx_std_20)
 # Every object of the modules goes in whole (the modules link each other normally, so the feature
 # is set for the whole link rather than on one link item).
-set_property(TARGET interplay_shared PROPERTY LINK_LIBRARY_OVERRIDE "WHOLE_ARCHIVE,interplay_core,interplay_map,interplay_routing,interplay_engine")
+set_property(TARGET interplay_shared PROPERTY LINK_LIBRARY_OVERRIDE "WHOLE_ARCHIVE,interplay_core,interplay_map,interplay_routing,interplay_filter,interplay_engine")
 target_link_libraries(interplay_shared PRIVATE interplay_engine interplay_warnings)
 
 set(INTERPLAY_PUBLIC_HEADERS

@@ -2,8 +2,8 @@
 // Scripted ground truth for filter tests: agents driving along known routes with a given arc
 // length over time, measured exactly (the filter's own noise model does the rest).
 
+#include "interplay/filter/scene_filter.hpp"
 #include "interplay/routing/routes.hpp"
-#include "interplay/scene_filter.hpp"
 
 #include <functional>
 #include <vector>

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "interplay/config.hpp"
 #include "interplay/error.hpp"
+#include "interplay/filter/config.hpp"
 
 namespace interplay {
 namespace {

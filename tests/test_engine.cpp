@@ -3,8 +3,8 @@
 
 #include "interplay/engine.hpp"
 #include "interplay/error.hpp"
+#include "interplay/filter/scene_filter.hpp"
 #include "interplay/map/json_map.hpp"
-#include "interplay/scene_filter.hpp"
 
 #include <gtest/gtest.h>
 

@@ -2,7 +2,7 @@
 // switch. Scene: the built-in 4-way intersection (drawing in test_routes.cpp) with V0 approaching
 // from the south (minor road), V1 from the west and V2 from the east (main road).
 
-#include "../engine/src/scene_tables_build.hpp"
+#include "interplay/filter/scene_tables_build.hpp"
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/kernels/random.hpp"
 #include "interplay/map/json_map.hpp"

@@ -2,7 +2,7 @@
 // on random scenes of the built-in grid map, the lists equal the O(K^2) scan of every pair slice,
 // and the action bounds computed through them equal the bounds of the scan over all agents.
 
-#include "../engine/src/scene_tables_build.hpp"
+#include "interplay/filter/scene_tables_build.hpp"
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/kernels/random.hpp"
 #include "interplay/map/json_map.hpp"

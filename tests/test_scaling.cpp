@@ -1,8 +1,8 @@
 // The scaling study on a tiny grid (K <= 4, N <= 200, S = 2): every configuration is measured and
 // reported, the JSON and CSV are well formed, and the cap skips what would take too long.
 
-#include "interplay/config.hpp"
 #include "interplay/error.hpp"
+#include "interplay/filter/config.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/scaling.hpp"
 

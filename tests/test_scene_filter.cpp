@@ -2,8 +2,8 @@
 // intention estimates on scripted drives, recovery from bad situations, bad input, determinism.
 
 #include "interplay/error.hpp"
+#include "interplay/filter/scene_filter.hpp"
 #include "interplay/map/json_map.hpp"
-#include "interplay/scene_filter.hpp"
 #include "scene_support.hpp"
 
 #include <gtest/gtest.h>

@@ -1,8 +1,8 @@
 // Rollouts and the interactive / map-based predictor on the built-in 4-way intersection (drawing
 // in test_routes.cpp).
 
-#include "../engine/src/scene_tables_build.hpp"
 #include "interplay/error.hpp"
+#include "interplay/filter/scene_tables_build.hpp"
 #include "interplay/kernels/rollout.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/scene_predictor.hpp"

@@ -1,9 +1,9 @@
 #include "eval_command.hpp"
 
 #include "cli_common.hpp"
-#include "interplay/config.hpp"
 #include "interplay/error.hpp"
 #include "interplay/evaluation.hpp"
+#include "interplay/filter/config.hpp"
 #include "interplay/map/map_io.hpp"
 #include "interplay/tracks.hpp"
 

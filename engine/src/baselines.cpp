@@ -7,7 +7,7 @@
 
 #include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"
-#include "interplay/scene_filter.hpp"
+#include "interplay/filter/scene_filter.hpp"
 
 #include <Eigen/Dense>
 

@@ -1,7 +1,7 @@
 #include "interplay/engine.hpp"
 
-#include "interplay/config.hpp"
 #include "interplay/error.hpp"
+#include "interplay/filter/config.hpp"
 #include "interplay/map/map_io.hpp"
 #include "interplay/scene_predictor.hpp"
 

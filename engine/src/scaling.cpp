@@ -1,7 +1,7 @@
 #include "interplay/scaling.hpp"
 
-#include "interplay/config.hpp"
 #include "interplay/error.hpp"
+#include "interplay/filter/config.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/metrics.hpp"
 #include "interplay/scene_predictor.hpp"

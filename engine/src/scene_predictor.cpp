@@ -1,8 +1,8 @@
 #include "interplay/scene_predictor.hpp"
 
 #include "interplay/error.hpp"
+#include "interplay/filter/scene_tables_build.hpp"
 #include "interplay/kernels/rollout.hpp"
-#include "scene_tables_build.hpp"
 
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>

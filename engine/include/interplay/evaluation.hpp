@@ -5,7 +5,7 @@
 // mixture NLL, and the route KL divergence (eq. 6) against the route hypothesis the vehicle actually
 // drove, for all samples and for the interacting subset.
 #include "interplay/baselines.hpp"
-#include "interplay/config.hpp"
+#include "interplay/filter/config.hpp"
 #include "interplay/map/map.hpp"
 #include "interplay/prediction.hpp"
 #include "interplay/routing/routes.hpp"

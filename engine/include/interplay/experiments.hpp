@@ -3,7 +3,7 @@
 // subject's route probabilities, route KL divergence and weighted prediction error, and aggregate
 // over seeds (the machinery behind `interplay reproduce` and `interplay demo`).
 
-#include "interplay/config.hpp"
+#include "interplay/filter/config.hpp"
 #include "interplay/simulator.hpp"
 
 #include <functional>

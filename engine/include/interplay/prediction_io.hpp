@@ -2,8 +2,8 @@
 // Writing intentions and predictions: JSON (schema in docs/output.md) and the INTERPRET challenge
 // submission CSV layout, so results can be compared with the published leaderboards.
 
+#include "interplay/filter/scene_filter.hpp"
 #include "interplay/prediction.hpp"
-#include "interplay/scene_filter.hpp"
 
 #include <cstdint>
 #include <ostream>

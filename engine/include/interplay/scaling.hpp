@@ -3,8 +3,8 @@
 // agents K, particles N and threads, against the time step Delta T (0.2 s) on the machine at hand.
 // Used by `interplay scale` and the benchmarks.
 
+#include "interplay/filter/scene_filter.hpp"
 #include "interplay/map/map.hpp"
-#include "interplay/scene_filter.hpp"
 
 #include <cstddef>
 #include <functional>

@@ -4,9 +4,9 @@
 // P(R, M). Combinations are independent and run in parallel. With interactions switched off in the
 // configuration this is the map-based model.
 
-#include "interplay/config.hpp"
+#include "interplay/filter/config.hpp"
+#include "interplay/filter/scene_filter.hpp"
 #include "interplay/prediction.hpp"
-#include "interplay/scene_filter.hpp"
 
 #include <memory>
 #include <string>

@@ -4,9 +4,9 @@
 // car following (Gipps-style safe speed), curve speed, stop/yield behaviour and gap acceptance,
 // with its own parameters and a little randomness per driver.
 
+#include "interplay/filter/scene_filter.hpp"
 #include "interplay/map/map.hpp"
 #include "interplay/prediction.hpp"
-#include "interplay/scene_filter.hpp"
 
 #include <cstdint>
 #include <optional>

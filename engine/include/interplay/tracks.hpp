@@ -2,9 +2,9 @@
 // Recorded tracks: the INTERACTION dataset's track CSV files (vehicles; pedestrian/bicycle files and
 // rows are read, counted and set aside), and the sidecar JSON of a simulated scene with the true
 // routes of its vehicles.
+#include "interplay/filter/scene_filter.hpp"
 #include "interplay/map/map.hpp"
 #include "interplay/prediction.hpp"
-#include "interplay/scene_filter.hpp"
 
 #include <cstddef>
 #include <cstdint>

@@ -1,12 +1,12 @@
-#include "interplay/scene_filter.hpp"
+#include "interplay/filter/scene_filter.hpp"
 
 #include "interplay/error.hpp"
+#include "interplay/filter/scene_tables_build.hpp"
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/kernels/random.hpp"
 #include "interplay/kernels/resample.hpp"
 #include "interplay/kernels/weight.hpp"
 #include "interplay/routing/lane_matching.hpp"
-#include "scene_tables_build.hpp"
 
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>

@@ -1,5 +1,6 @@
 #pragma once
-// Building the kernels' flat scene tables from route sets (internal to the engine).
+// Building the kernels' flat scene tables from route sets: for the filter and the rollouts (internal to
+// the engine, namespace detail; not part of the stable API).
 
 #include "interplay/kernels/action_model.hpp"
 #include "interplay/kernels/scene_tables.hpp"

@@ -1,4 +1,4 @@
-#include "scene_tables_build.hpp"
+#include "interplay/filter/scene_tables_build.hpp"
 
 #include "interplay/routing/route_relations.hpp"
 

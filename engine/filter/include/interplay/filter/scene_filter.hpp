@@ -3,7 +3,7 @@
 // kinematic state, route and maneuver. update() runs one SIR step per Delta T; intentions() reads
 // P(R, M) (eq. 1) and its marginals off the weighted particles.
 
-#include "interplay/config.hpp"
+#include "interplay/filter/config.hpp"
 #include "interplay/kernels/particle_store.hpp"
 #include "interplay/kernels/scene_tables.hpp"
 #include "interplay/map/map.hpp"

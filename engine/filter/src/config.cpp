@@ -1,4 +1,4 @@
-#include "interplay/config.hpp"
+#include "interplay/filter/config.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,0 +1,9 @@
+# The scene filter (paper Sec. IV): its configuration and presets, the scene tables built from the
+# agents' routes for the kernels, and the SIR loop over whole-scene particles.
+interplay_module(filter
+  SOURCES
+    src/config.cpp
+    src/scene_tables_build.cpp
+    src/scene_filter.cpp
+  USES routing kernels
+  PRIVATE nlohmann_json::nlohmann_json TBB::tbb)
