@@ -10,8 +10,8 @@
 #include "interplay/kernels/rollout.hpp"
 #include "interplay/kernels/weight.hpp"
 #include "interplay/map/json_map.hpp"
+#include "interplay/predict/scene_predictor.hpp"
 #include "interplay/scaling.hpp"
-#include "interplay/scene_predictor.hpp"
 
 #include <benchmark/benchmark.h>
 #include <oneapi/tbb/task_arena.h>

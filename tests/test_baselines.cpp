@@ -2,9 +2,9 @@
 // rejected with the offending id or reason, agents time out and do not influence each other, and
 // the output is deterministic.
 
-#include "interplay/baselines.hpp"
 #include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"
+#include "interplay/predict/baselines.hpp"
 
 #include <gtest/gtest.h>
 

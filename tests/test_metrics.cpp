@@ -1,6 +1,6 @@
 #include "interplay/error.hpp"
 #include "interplay/metrics.hpp"
-#include "interplay/trajectory.hpp"
+#include "interplay/predict/trajectory.hpp"
 
 #include <gtest/gtest.h>
 

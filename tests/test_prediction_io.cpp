@@ -1,7 +1,7 @@
 // JSON and INTERPRET CSV output of predictions and intentions.
 
 #include "interplay/error.hpp"
-#include "interplay/prediction_io.hpp"
+#include "interplay/predict/prediction_io.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

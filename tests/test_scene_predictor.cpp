@@ -5,7 +5,7 @@
 #include "interplay/filter/scene_tables_build.hpp"
 #include "interplay/kernels/rollout.hpp"
 #include "interplay/map/json_map.hpp"
-#include "interplay/scene_predictor.hpp"
+#include "interplay/predict/scene_predictor.hpp"
 #include "scene_support.hpp"
 
 #include <gtest/gtest.h>

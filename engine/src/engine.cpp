@@ -3,7 +3,7 @@
 #include "interplay/error.hpp"
 #include "interplay/filter/config.hpp"
 #include "interplay/map/map_io.hpp"
-#include "interplay/scene_predictor.hpp"
+#include "interplay/predict/scene_predictor.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -2,9 +2,9 @@
 
 #include "interplay/error.hpp"
 #include "interplay/metrics.hpp"
-#include "interplay/prediction_io.hpp"
+#include "interplay/predict/prediction_io.hpp"
+#include "interplay/predict/scene_predictor.hpp"
 #include "interplay/routing/lane_matching.hpp"
-#include "interplay/scene_predictor.hpp"
 
 #include <nlohmann/json.hpp>
 

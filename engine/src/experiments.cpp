@@ -1,10 +1,10 @@
 #include "interplay/experiments.hpp"
 
-#include "interplay/baselines.hpp"
 #include "interplay/error.hpp"
 #include "interplay/metrics.hpp"
+#include "interplay/predict/baselines.hpp"
+#include "interplay/predict/scene_predictor.hpp"
 #include "interplay/routing/lane_matching.hpp"
-#include "interplay/scene_predictor.hpp"
 
 #include <algorithm>
 #include <chrono>

@@ -2,7 +2,7 @@
 
 #include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"
-#include "interplay/trajectory.hpp"
+#include "interplay/predict/trajectory.hpp"
 
 #include <algorithm>
 #include <cmath>

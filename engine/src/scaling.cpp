@@ -4,7 +4,7 @@
 #include "interplay/filter/config.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/metrics.hpp"
-#include "interplay/scene_predictor.hpp"
+#include "interplay/predict/scene_predictor.hpp"
 
 #include <nlohmann/json.hpp>
 

@@ -4,7 +4,7 @@
 // rate). Every metric takes a prediction made at t0 and the true trajectory at absolute times, and
 // returns nullopt when the truth does not reach t0 + horizon.
 
-#include "interplay/prediction.hpp"
+#include "interplay/predict/prediction.hpp"
 
 #include <cstddef>
 #include <optional>

@@ -6,7 +6,7 @@
 
 #include "interplay/filter/scene_filter.hpp"
 #include "interplay/map/map.hpp"
-#include "interplay/prediction.hpp"
+#include "interplay/predict/prediction.hpp"
 
 #include <cstdint>
 #include <optional>

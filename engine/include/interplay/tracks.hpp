@@ -4,7 +4,7 @@
 // routes of its vehicles.
 #include "interplay/filter/scene_filter.hpp"
 #include "interplay/map/map.hpp"
-#include "interplay/prediction.hpp"
+#include "interplay/predict/prediction.hpp"
 
 #include <cstddef>
 #include <cstdint>

@@ -1,7 +1,7 @@
-#include "interplay/prediction_io.hpp"
+#include "interplay/predict/prediction_io.hpp"
 
 #include "interplay/error.hpp"
-#include "interplay/trajectory.hpp"
+#include "interplay/predict/trajectory.hpp"
 
 #include <nlohmann/json.hpp>
 

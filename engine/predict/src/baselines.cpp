@@ -3,7 +3,7 @@
 // extended Kalman filter; a prediction is the filter's noise-free mean rolled forward, one mode with
 // probability 1, with the covariance propagated alongside as the growing spread.
 
-#include "interplay/baselines.hpp"
+#include "interplay/predict/baselines.hpp"
 
 #include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"

@@ -3,7 +3,7 @@
 // (CTRV), each with its own extended Kalman filter per agent, predicting one mode with a growing
 // spread.
 
-#include "interplay/prediction.hpp"
+#include "interplay/predict/prediction.hpp"
 
 #include <memory>
 #include <string>

@@ -1,4 +1,4 @@
-#include "interplay/trajectory.hpp"
+#include "interplay/predict/trajectory.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "interplay/scene_predictor.hpp"
+#include "interplay/predict/scene_predictor.hpp"
 
 #include "interplay/error.hpp"
 #include "interplay/filter/scene_tables_build.hpp"

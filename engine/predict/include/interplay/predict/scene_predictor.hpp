@@ -6,7 +6,7 @@
 
 #include "interplay/filter/config.hpp"
 #include "interplay/filter/scene_filter.hpp"
-#include "interplay/prediction.hpp"
+#include "interplay/predict/prediction.hpp"
 
 #include <memory>
 #include <string>

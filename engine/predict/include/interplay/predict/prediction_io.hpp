@@ -3,7 +3,7 @@
 // submission CSV layout, so results can be compared with the published leaderboards.
 
 #include "interplay/filter/scene_filter.hpp"
-#include "interplay/prediction.hpp"
+#include "interplay/predict/prediction.hpp"
 
 #include <cstdint>
 #include <ostream>

@@ -1,0 +1,11 @@
+# Predictions: the Predictor interface every model offers, the paper's scene predictor (rollouts
+# per route/maneuver combination), the CV and CTRV baselines, trajectory interpolation, and the
+# JSON and INTERPRET CSV output.
+interplay_module(predict
+  SOURCES
+    src/trajectory.cpp
+    src/scene_predictor.cpp
+    src/baselines.cpp
+    src/prediction_io.cpp
+  USES filter
+  PRIVATE nlohmann_json::nlohmann_json TBB::tbb)
