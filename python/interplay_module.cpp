@@ -3,8 +3,8 @@
 
 #include "interplay/engine.hpp"
 #include "interplay/error.hpp"
+#include "interplay/eval/metrics.hpp"
 #include "interplay/map/map_io.hpp"
-#include "interplay/metrics.hpp"
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>

@@ -1,5 +1,5 @@
 #include "interplay/error.hpp"
-#include "interplay/metrics.hpp"
+#include "interplay/eval/metrics.hpp"
 #include "interplay/predict/trajectory.hpp"
 
 #include <gtest/gtest.h>

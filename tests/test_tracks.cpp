@@ -1,6 +1,6 @@
 // The INTERACTION track reader: the shared samples, and broken copies made here.
 #include "interplay/error.hpp"
-#include "interplay/tracks.hpp"
+#include "interplay/eval/tracks.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>

@@ -2,10 +2,10 @@
 
 #include "cli_common.hpp"
 #include "interplay/error.hpp"
-#include "interplay/evaluation.hpp"
+#include "interplay/eval/evaluation.hpp"
+#include "interplay/eval/tracks.hpp"
 #include "interplay/filter/config.hpp"
 #include "interplay/map/map_io.hpp"
-#include "interplay/tracks.hpp"
 
 #include <algorithm>
 #include <chrono>

@@ -1,7 +1,7 @@
 #include "interplay/experiments.hpp"
 
 #include "interplay/error.hpp"
-#include "interplay/metrics.hpp"
+#include "interplay/eval/metrics.hpp"
 #include "interplay/predict/baselines.hpp"
 #include "interplay/predict/scene_predictor.hpp"
 #include "interplay/routing/lane_matching.hpp"

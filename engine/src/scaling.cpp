@@ -1,9 +1,9 @@
 #include "interplay/scaling.hpp"
 
 #include "interplay/error.hpp"
+#include "interplay/eval/metrics.hpp"
 #include "interplay/filter/config.hpp"
 #include "interplay/map/json_map.hpp"
-#include "interplay/metrics.hpp"
 #include "interplay/predict/scene_predictor.hpp"
 
 #include <nlohmann/json.hpp>

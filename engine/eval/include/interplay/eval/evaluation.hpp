@@ -4,12 +4,12 @@
 // with what it actually did: ML-FDE, weighted RMSE (eq. 8), minADE@6, minFDE@6, INTERPRET miss rate,
 // mixture NLL, and the route KL divergence (eq. 6) against the route hypothesis the vehicle actually
 // drove, for all samples and for the interacting subset.
+#include "interplay/eval/tracks.hpp"
 #include "interplay/filter/config.hpp"
 #include "interplay/map/map.hpp"
 #include "interplay/predict/baselines.hpp"
 #include "interplay/predict/prediction.hpp"
 #include "interplay/routing/routes.hpp"
-#include "interplay/tracks.hpp"
 
 #include <cstddef>
 #include <functional>

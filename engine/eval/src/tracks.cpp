@@ -1,4 +1,4 @@
-#include "interplay/tracks.hpp"
+#include "interplay/eval/tracks.hpp"
 
 #include "interplay/error.hpp"
 

@@ -1,7 +1,7 @@
-#include "interplay/evaluation.hpp"
+#include "interplay/eval/evaluation.hpp"
 
 #include "interplay/error.hpp"
-#include "interplay/metrics.hpp"
+#include "interplay/eval/metrics.hpp"
 #include "interplay/predict/prediction_io.hpp"
 #include "interplay/predict/scene_predictor.hpp"
 #include "interplay/routing/lane_matching.hpp"

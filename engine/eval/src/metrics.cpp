@@ -1,4 +1,4 @@
-#include "interplay/metrics.hpp"
+#include "interplay/eval/metrics.hpp"
 
 #include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"

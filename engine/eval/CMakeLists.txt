@@ -1,0 +1,9 @@
+# Evaluation on recorded traffic: reading INTERACTION track files, the metrics, and the replay of
+# track files through every model with the report of `interplay eval`.
+interplay_module(eval
+  SOURCES
+    src/tracks.cpp
+    src/metrics.cpp
+    src/evaluation.cpp
+  USES predict
+  PRIVATE nlohmann_json::nlohmann_json)
