@@ -11,7 +11,7 @@
 #include "interplay/kernels/weight.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/predict/scene_predictor.hpp"
-#include "interplay/scaling.hpp"
+#include "interplay/sim/scaling.hpp"
 
 #include <benchmark/benchmark.h>
 #include <oneapi/tbb/task_arena.h>

@@ -5,19 +5,16 @@ add_subdirectory(routing)
 add_subdirectory(filter)
 add_subdirectory(predict)
 add_subdirectory(eval)
+add_subdirectory(sim)
 
 add_library(interplay_engine
-  src/simulator.cpp
-  src/experiments.cpp
-  src/reproduce.cpp
-  src/scaling.cpp
   src/engine.cpp
 )
 add_library(interplay::engine ALIAS interplay_engine)
 target_include_directories(interplay_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(interplay_engine
-  PUBLIC interplay_eval Eigen3::Eigen interplay::kernels TBB::tbb
+  PUBLIC interplay_sim Eigen3::Eigen interplay::kernels TBB::tbb
   PRIVATE nlohmann_json::nlohmann_json interplay_warnings)
 target_compile_definitions(interplay_engine PRIVATE INTERPLAY_VERSION="${PROJECT_VERSION}")
 
@@ -36,7 +33,7 @@ target_include_directories(interplay_shared PUBLIC
 target_compile_features(interplay_shared PUBLIC cxx_std_20)
 # Every object of the modules goes in whole (the modules link each other normally, so the feature
 # is set for the whole link rather than on one link item).
-set_property(TARGET interplay_shared PROPERTY LINK_LIBRARY_OVERRIDE "WHOLE_ARCHIVE,interplay_core,interplay_map,interplay_routing,interplay_filter,interplay_predict,interplay_eval,interplay_engine")
+set_property(TARGET interplay_shared PROPERTY LINK_LIBRARY_OVERRIDE "WHOLE_ARCHIVE,interplay_core,interplay_map,interplay_routing,interplay_filter,interplay_predict,interplay_eval,interplay_sim,interplay_engine")
 target_link_libraries(interplay_shared PRIVATE interplay_engine interplay_warnings)
 
 set(INTERPLAY_PUBLIC_HEADERS

@@ -4,7 +4,7 @@
 #include "interplay/map/json_map.hpp"
 #include "interplay/map/map_io.hpp"
 #include "interplay/routing/lane_matching.hpp"
-#include "interplay/simulator.hpp"
+#include "interplay/sim/simulator.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>

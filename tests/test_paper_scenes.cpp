@@ -3,9 +3,9 @@
 // in `interplay reproduce`'s summary and in the closing note of issue 5.
 
 #include "interplay/error.hpp"
-#include "interplay/experiments.hpp"
 #include "interplay/map/json_map.hpp"
-#include "interplay/reproduce.hpp"
+#include "interplay/sim/experiments.hpp"
+#include "interplay/sim/reproduce.hpp"
 
 #include <gtest/gtest.h>
 

@@ -4,7 +4,7 @@
 #include "interplay/error.hpp"
 #include "interplay/filter/config.hpp"
 #include "interplay/map/json_map.hpp"
-#include "interplay/scaling.hpp"
+#include "interplay/sim/scaling.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

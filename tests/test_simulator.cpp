@@ -2,7 +2,7 @@
 // scripted paper scenes (maps drawn in docs/map_format.md and test_routes.cpp), reproducibility and
 // the INTERACTION-style output.
 
-#include "interplay/simulator.hpp"
+#include "interplay/sim/simulator.hpp"
 
 #include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"

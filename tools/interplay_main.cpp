@@ -6,8 +6,8 @@
 #include "interplay/map/json_map.hpp"
 #include "interplay/map/map_io.hpp"
 #include "interplay/map/svg.hpp"
-#include "interplay/reproduce.hpp"
 #include "interplay/routing/map_report.hpp"
+#include "interplay/sim/reproduce.hpp"
 #include "scale_command.hpp"
 
 #include <CLI/CLI.hpp>

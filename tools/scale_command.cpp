@@ -1,7 +1,7 @@
 #include "scale_command.hpp"
 
 #include "interplay/error.hpp"
-#include "interplay/scaling.hpp"
+#include "interplay/sim/scaling.hpp"
 
 #include <cstdio>
 #include <cstdlib>

@@ -4,7 +4,7 @@
 // over seeds (the machinery behind `interplay reproduce` and `interplay demo`).
 
 #include "interplay/filter/config.hpp"
-#include "interplay/simulator.hpp"
+#include "interplay/sim/simulator.hpp"
 
 #include <functional>
 #include <map>

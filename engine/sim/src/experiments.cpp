@@ -1,4 +1,4 @@
-#include "interplay/experiments.hpp"
+#include "interplay/sim/experiments.hpp"
 
 #include "interplay/error.hpp"
 #include "interplay/eval/metrics.hpp"

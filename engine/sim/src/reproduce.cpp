@@ -1,4 +1,4 @@
-#include "interplay/reproduce.hpp"
+#include "interplay/sim/reproduce.hpp"
 
 #include "interplay/error.hpp"
 #include "interplay/map/json_map.hpp"

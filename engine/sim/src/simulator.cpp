@@ -48,7 +48,7 @@
 // their start time and leave when their centre reaches the end of their route. Passing orders: per
 // pair, on the first conflict area along the lower-index vehicle's route, whose front got there first.
 
-#include "interplay/simulator.hpp"
+#include "interplay/sim/simulator.hpp"
 
 #include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"

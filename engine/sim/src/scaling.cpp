@@ -1,4 +1,4 @@
-#include "interplay/scaling.hpp"
+#include "interplay/sim/scaling.hpp"
 
 #include "interplay/error.hpp"
 #include "interplay/eval/metrics.hpp"

@@ -2,7 +2,7 @@
 // `interplay reproduce`: every scripted scene, every model, N seeds; aggregated results as JSON
 // (schema in docs/reproduce.md) and a Markdown summary like the paper's tables.
 
-#include "interplay/experiments.hpp"
+#include "interplay/sim/experiments.hpp"
 
 #include <functional>
 #include <string>
