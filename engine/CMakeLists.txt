@@ -1,44 +1,38 @@
-# The modules, lowest first; each links only the modules below it (interplay_module()).
-add_subdirectory(core)
-add_subdirectory(map)
-add_subdirectory(routing)
-add_subdirectory(filter)
-add_subdirectory(predict)
-add_subdirectory(eval)
-add_subdirectory(sim)
+# The engine's modules, lowest first. Each links only the modules below it (interplay_module() in
+# the top-level CMakeLists.txt), so that an include that runs the wrong way does not compile.
+set(INTERPLAY_ENGINE_MODULES core map routing filter predict eval sim api)
+foreach(_module IN LISTS INTERPLAY_ENGINE_MODULES)
+  add_subdirectory(${_module})
+endforeach()
+list(TRANSFORM INTERPLAY_ENGINE_MODULES PREPEND interplay_ OUTPUT_VARIABLE _module_targets)
 
-add_library(interplay_engine
-  src/engine.cpp
-)
+# Every module at once, for the programs, benchmarks, tests and the Python module.
+add_library(interplay_engine INTERFACE)
 add_library(interplay::engine ALIAS interplay_engine)
-target_include_directories(interplay_engine PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(interplay_engine
-  PUBLIC interplay_sim Eigen3::Eigen interplay::kernels TBB::tbb
-  PRIVATE nlohmann_json::nlohmann_json interplay_warnings)
-target_compile_definitions(interplay_engine PRIVATE INTERPLAY_VERSION="${PROJECT_VERSION}")
+target_link_libraries(interplay_engine INTERFACE ${_module_targets})
 
 # The embedding library: libinterplay.so with the C++ Engine (engine.hpp) and the C ABI
 # (interplay_c.h). Its dependencies (TBB, pugixml, GeographicLib) are private, so consumers need
 # only the installed lean headers: types.hpp, engine.hpp, error.hpp, interplay_c.h.
-add_library(interplay_shared SHARED src/c_api.cpp)
+add_library(interplay_shared SHARED api/src/c_api.cpp)
 add_library(interplay::interplay ALIAS interplay_shared)
 set_target_properties(interplay_shared PROPERTIES
   OUTPUT_NAME interplay EXPORT_NAME interplay
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 target_include_directories(interplay_shared PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/core/include>
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/api/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(interplay_shared PUBLIC cxx_std_20)
-# Every object of the modules goes in whole (the modules link each other normally, so the feature
+# Every object of every module goes in whole (the modules link each other normally, so the feature
 # is set for the whole link rather than on one link item).
-set_property(TARGET interplay_shared PROPERTY LINK_LIBRARY_OVERRIDE "WHOLE_ARCHIVE,interplay_core,interplay_map,interplay_routing,interplay_filter,interplay_predict,interplay_eval,interplay_sim,interplay_engine")
+list(JOIN _module_targets "," _whole)
+set_property(TARGET interplay_shared PROPERTY LINK_LIBRARY_OVERRIDE "WHOLE_ARCHIVE,${_whole}")
 target_link_libraries(interplay_shared PRIVATE interplay_engine interplay_warnings)
 
 set(INTERPLAY_PUBLIC_HEADERS
   core/include/interplay/types.hpp core/include/interplay/error.hpp
-  include/interplay/engine.hpp include/interplay/interplay_c.h)
+  api/include/interplay/engine.hpp api/include/interplay/interplay_c.h)
 install(FILES ${INTERPLAY_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/interplay)
 install(TARGETS interplay_shared EXPORT interplayTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
