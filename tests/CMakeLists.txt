@@ -1,63 +1,91 @@
 include(GoogleTest)
 
-add_executable(interplay_tests
-  test_geometry.cpp
+# The helpers the suites share (tests/support/): where the shared data is and how a test skips
+# without it; scripted scenes for the filter and predictor tests (header only).
+add_library(interplay_test_support STATIC support/test_support.cpp)
+target_include_directories(interplay_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(interplay_test_support PUBLIC GTest::gtest PRIVATE interplay_warnings)
+# Tests that read ../shared/data skip (with a message) when it is absent.
+target_compile_definitions(interplay_test_support PRIVATE
+  INTERPLAY_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
+
+# One GoogleTest program per module, from tests/MODULE/, linked with the modules it USES and no
+# other: as in the engine, a test that includes a header of a module it does not use does not
+# compile. The uses are recorded for the include-direction check below.
+function(interplay_test_suite module)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "SOURCES;USES")
+  list(TRANSFORM arg_SOURCES PREPEND ${module}/)
+  list(TRANSFORM arg_USES PREPEND interplay_ OUTPUT_VARIABLE used_targets)
+  add_executable(interplay_tests_${module} ${arg_SOURCES})
+  target_link_libraries(interplay_tests_${module} PRIVATE ${used_targets} interplay_test_support GTest::gtest
+                                                          GTest::gtest_main nlohmann_json::nlohmann_json interplay_warnings)
+  target_compile_definitions(interplay_tests_${module} PRIVATE INTERPLAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  gtest_discover_tests(interplay_tests_${module} DISCOVERY_TIMEOUT 60)
+  set_property(GLOBAL APPEND PROPERTY INTERPLAY_TEST_SUITES ${module})
+  set_property(GLOBAL PROPERTY INTERPLAY_TEST_SUITE_${module}_USES "${arg_USES}")
+endfunction()
+
+interplay_test_suite(kernels USES kernels SOURCES
+  test_random.cpp
+  test_resample.cpp
+  test_weight.cpp
+  test_action_model.cpp)
+interplay_test_suite(core USES core SOURCES
+  test_geometry.cpp)
+interplay_test_suite(map USES map SOURCES
   test_map_builder.cpp
   test_osm_loader.cpp
-  test_json_map.cpp
+  test_json_map.cpp)
+interplay_test_suite(routing USES routing SOURCES
   test_lane_matching.cpp
   test_routes.cpp
   test_route_relations.cpp
   test_map_report.cpp
-  test_shared_map_relations.cpp
-  test_random.cpp
-  test_resample.cpp
-  test_weight.cpp
-  test_action_model.cpp
+  test_shared_map_relations.cpp)
+# The propagate kernel against its slow reference, and the related-agents lists, run on the scene
+# tables the filter builds from routes: they are here rather than in kernels/.
+interplay_test_suite(filter USES filter SOURCES
   test_config.cpp
   test_propagate.cpp
-  test_scene_filter.cpp
+  reference_propagate.cpp
+  test_related_agents.cpp
+  test_scene_filter.cpp)
+interplay_test_suite(predict USES predict SOURCES
+  test_trajectory.cpp
   test_scene_predictor.cpp
   test_prediction_io.cpp
+  test_baselines.cpp)
+# The evaluation is tested on recordings written by the simulator (sim, above eval).
+interplay_test_suite(eval USES eval sim SOURCES
+  test_metrics.cpp
+  test_tracks.cpp
+  test_evaluation.cpp)
+interplay_test_suite(sim USES sim SOURCES
   test_simulator.cpp
   test_paper_scenes.cpp
-  test_metrics.cpp
-  test_baselines.cpp
-  test_tracks.cpp
-  test_evaluation.cpp
-  test_related_agents.cpp
-  test_scaling.cpp
-  test_engine.cpp
-  reference_propagate.cpp
-  test_support.cpp
-)
-target_link_libraries(interplay_tests PRIVATE interplay::engine TBB::tbb GTest::gtest GTest::gtest_main
-                                              nlohmann_json::nlohmann_json interplay_warnings)
-# Tests that read ../shared/data skip (with a message) when it is absent.
-target_compile_definitions(interplay_tests PRIVATE
-  INTERPLAY_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
-  INTERPLAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-gtest_discover_tests(interplay_tests DISCOVERY_TIMEOUT 60)
+  test_scaling.cpp)
+interplay_test_suite(api USES api SOURCES
+  test_engine.cpp)
 
 # The command-line program, end to end.
-add_test(NAME cli.map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:interplay>)
+add_test(NAME cli.map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_test.sh $<TARGET_FILE:interplay>)
 # The plotting script of `interplay reproduce` (skips when /usr/bin/python3 has no matplotlib).
-add_test(NAME plot.reproduce COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_reproduce.sh)
+add_test(NAME plot.reproduce COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_plot_reproduce.sh)
 # The scaling driver end to end on a tiny grid (JSON, CSV, plot when matplotlib is there).
-add_test(NAME cli.scale COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_scale_cli.sh $<TARGET_FILE:interplay>)
+add_test(NAME cli.scale COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_scale_cli.sh $<TARGET_FILE:interplay>)
 
 # The embedding interfaces: the C ABI from a C program, the reference output for the pytest suite,
 # and an external consumer project built against `cmake --install` into a temporary prefix.
 enable_language(C)
-add_executable(interplay_c_api_test test_c_api.c)
+add_executable(interplay_c_api_test api/test_c_api.c)
 set_target_properties(interplay_c_api_test PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(interplay_c_api_test PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${INTERPLAY_WERROR}>:-Werror>)
 target_link_libraries(interplay_c_api_test PRIVATE interplay::interplay m)
 add_test(NAME c_api COMMAND interplay_c_api_test)
 
-add_executable(interplay_api_reference api_reference.cpp)
-target_link_libraries(interplay_api_reference PRIVATE interplay::engine nlohmann_json::nlohmann_json interplay_warnings)
+add_executable(interplay_api_reference api/api_reference.cpp)
+target_link_libraries(interplay_api_reference PRIVATE interplay::api nlohmann_json::nlohmann_json interplay_warnings)
 
 add_test(NAME consumer.find_package
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/consumer
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/api/consumer/run.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/api/consumer
           ${CMAKE_COMMAND})

@@ -5,7 +5,7 @@
 #include "interplay/map/map_io.hpp"
 #include "interplay/routing/lane_matching.hpp"
 #include "interplay/sim/simulator.hpp"
-#include "test_support.hpp"
+#include "support/test_support.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -3,7 +3,7 @@
 
 #include "interplay/map/map_io.hpp"
 #include "interplay/routing/route_relations.hpp"
-#include "test_support.hpp"
+#include "support/test_support.hpp"
 
 #include <algorithm>
 

@@ -6,8 +6,8 @@
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/kernels/random.hpp"
 #include "interplay/map/json_map.hpp"
-#include "interplay/predict/scene_predictor.hpp"
 #include "interplay/routing/lane_matching.hpp"
+#include "interplay/routing/routes.hpp"
 
 #include <gtest/gtest.h>
 

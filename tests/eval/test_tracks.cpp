@@ -1,7 +1,7 @@
 // The INTERACTION track reader: the shared samples, and broken copies made here.
 #include "interplay/error.hpp"
 #include "interplay/eval/tracks.hpp"
-#include "test_support.hpp"
+#include "support/test_support.hpp"
 
 #include <gtest/gtest.h>
 

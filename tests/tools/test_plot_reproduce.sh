@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# Checks of tools/plot_reproduce.py on tests/data/reproduce_sample.json: the PNGs it writes, that it
-# does not overwrite them without --force, and its exit codes and one-line errors for bad input.
-# Skips (exit 0) when /usr/bin/python3 has no matplotlib. Usage: bash tests/test_plot_reproduce.sh
+# Checks of tools/plot_reproduce.py on tests/tools/data/reproduce_sample.json: the PNGs it writes,
+# that it does not overwrite them without --force, and its exit codes and one-line errors for bad
+# input. Skips (exit 0) when /usr/bin/python3 has no matplotlib.
+# Usage: bash tests/tools/test_plot_reproduce.sh
 set -u
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-root=$(dirname "$here")
+root=$(cd "$here/../.." && pwd)
 python=/usr/bin/python3
 script="$root/tools/plot_reproduce.py"
 sample="$here/data/reproduce_sample.json"

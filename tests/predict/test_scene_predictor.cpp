@@ -6,7 +6,7 @@
 #include "interplay/kernels/rollout.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/predict/scene_predictor.hpp"
-#include "scene_support.hpp"
+#include "support/scene_support.hpp"
 
 #include <gtest/gtest.h>
 

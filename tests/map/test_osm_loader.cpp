@@ -1,7 +1,7 @@
 #include "interplay/map/osm_loader.hpp"
 
 #include "interplay/error.hpp"
-#include "test_support.hpp"
+#include "support/test_support.hpp"
 
 #include <gtest/gtest.h>
 
