@@ -89,3 +89,33 @@ target_link_libraries(interplay_api_reference PRIVATE interplay::api nlohmann_js
 add_test(NAME consumer.find_package
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/api/consumer/run.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/api/consumer
           ${CMAKE_COMMAND})
+
+# The include direction, from the sources: every #include "interplay/..." in engine/, kernels/,
+# tools/, bench/, tests/ and python/ against the modules and suites defined above (the same uses
+# the build links); names the file, the line and the two modules of an include that runs the
+# wrong way. Fast, and also catches headers that no target compiles.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter QUIET)
+if(Python3_Interpreter_FOUND)
+  get_property(_modules GLOBAL PROPERTY INTERPLAY_MODULES)
+  get_property(_suites GLOBAL PROPERTY INTERPLAY_TEST_SUITES)
+  set(_layers)
+  foreach(_m IN LISTS _modules)
+    get_property(_folder GLOBAL PROPERTY INTERPLAY_MODULE_${_m}_FOLDER)
+    get_property(_uses GLOBAL PROPERTY INTERPLAY_MODULE_${_m}_USES)
+    list(JOIN _uses "," _uses)
+    list(APPEND _layers --module "${_m}=${_folder}:${_uses}")
+  endforeach()
+  foreach(_s IN LISTS _suites)
+    get_property(_uses GLOBAL PROPERTY INTERPLAY_TEST_SUITE_${_s}_USES)
+    list(JOIN _uses "," _uses)
+    list(APPEND _layers --suite "tests/${_s}=${_uses}")
+  endforeach()
+  add_test(NAME layering.includes COMMAND Python3::Interpreter ${CMAKE_SOURCE_DIR}/tools/check_includes.py
+                                          ${CMAKE_SOURCE_DIR} ${_layers})
+  set_tests_properties(layering.includes PROPERTIES LABELS "fast;layering")
+else()
+  message(STATUS "interplay: include-direction check not added (needs python3)")
+endif()
