@@ -5,7 +5,7 @@
 #include "interplay/map/map_io.hpp"
 #include "interplay/routing/lane_matching.hpp"
 #include "interplay/routing/route_relations.hpp"
-#include "interplay/routing/routes.hpp"
+#include "interplay/routing/route_search.hpp"
 
 #include <benchmark/benchmark.h>
 

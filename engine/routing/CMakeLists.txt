@@ -3,7 +3,8 @@
 interplay_module(routing
   SOURCES
     src/lane_matching.cpp
-    src/routes.cpp
+    src/route.cpp
+    src/route_search.cpp
     src/route_relations.cpp
     src/map_report.cpp
   USES map

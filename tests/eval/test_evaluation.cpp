@@ -4,6 +4,7 @@
 #include "interplay/map/json_map.hpp"
 #include "interplay/map/map_io.hpp"
 #include "interplay/routing/lane_matching.hpp"
+#include "interplay/routing/route_search.hpp"
 #include "interplay/sim/simulator.hpp"
 #include "support/test_support.hpp"
 

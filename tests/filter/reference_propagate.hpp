@@ -5,7 +5,7 @@
 
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/map/map.hpp"
-#include "interplay/routing/routes.hpp"
+#include "interplay/routing/route.hpp"
 
 #include <vector>
 

@@ -7,7 +7,7 @@
 #include "interplay/kernels/random.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/routing/lane_matching.hpp"
-#include "interplay/routing/routes.hpp"
+#include "interplay/routing/route_search.hpp"
 
 #include <gtest/gtest.h>
 

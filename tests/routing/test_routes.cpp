@@ -12,7 +12,7 @@
 
 #include "interplay/error.hpp"
 #include "interplay/map/json_map.hpp"
-#include "interplay/routing/routes.hpp"
+#include "interplay/routing/route_search.hpp"
 
 #include <gtest/gtest.h>
 

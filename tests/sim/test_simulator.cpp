@@ -7,7 +7,7 @@
 #include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"
 #include "interplay/map/json_map.hpp"
-#include "interplay/routing/routes.hpp"
+#include "interplay/routing/route.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

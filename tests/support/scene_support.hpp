@@ -3,7 +3,7 @@
 // length over time, measured exactly (the filter's own noise model does the rest).
 
 #include "interplay/filter/scene_filter.hpp"
-#include "interplay/routing/routes.hpp"
+#include "interplay/routing/route.hpp"
 
 #include <functional>
 #include <vector>

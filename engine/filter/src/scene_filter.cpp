@@ -7,6 +7,7 @@
 #include "interplay/kernels/resample.hpp"
 #include "interplay/kernels/weight.hpp"
 #include "interplay/routing/lane_matching.hpp"
+#include "interplay/routing/route_search.hpp"
 
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>

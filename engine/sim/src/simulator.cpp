@@ -54,7 +54,7 @@
 #include "interplay/error.hpp"
 #include "interplay/kernels/random.hpp"
 #include "interplay/routing/route_relations.hpp"
-#include "interplay/routing/routes.hpp"
+#include "interplay/routing/route.hpp"
 
 #include <nlohmann/json.hpp>
 

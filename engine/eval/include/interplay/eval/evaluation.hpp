@@ -9,7 +9,7 @@
 #include "interplay/map/map.hpp"
 #include "interplay/predict/baselines.hpp"
 #include "interplay/predict/prediction.hpp"
-#include "interplay/routing/routes.hpp"
+#include "interplay/routing/route.hpp"
 
 #include <cstddef>
 #include <functional>

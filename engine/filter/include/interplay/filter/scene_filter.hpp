@@ -7,7 +7,7 @@
 #include "interplay/kernels/particle_store.hpp"
 #include "interplay/kernels/scene_tables.hpp"
 #include "interplay/map/map.hpp"
-#include "interplay/routing/routes.hpp"
+#include "interplay/routing/route.hpp"
 #include "interplay/types.hpp"
 
 #include <cstdint>

@@ -5,7 +5,7 @@
 #include "interplay/kernels/action_model.hpp"
 #include "interplay/kernels/scene_tables.hpp"
 #include "interplay/map/map.hpp"
-#include "interplay/routing/routes.hpp"
+#include "interplay/routing/route.hpp"
 
 #include <vector>
 

@@ -2,7 +2,7 @@
 // A summary of a loaded map: what `interplay map` prints, as text or as one JSON object.
 
 #include "interplay/map/map.hpp"
-#include "interplay/routing/routes.hpp"
+#include "interplay/routing/route_search.hpp"
 
 #include <cstddef>
 #include <string>

@@ -3,7 +3,7 @@
 // where the passing order of two agents matters, with who has right of way there.
 
 #include "interplay/map/map.hpp"
-#include "interplay/routing/routes.hpp"
+#include "interplay/routing/route.hpp"
 
 #include <vector>
 

@@ -1,9 +1,8 @@
 #pragma once
-// Routes: lane sequences found by breadth-first search on the lane graph, with their concatenated
-// geometry and the profiles the action model reads along them.
+// A route: a sequence of consecutive lanes with its concatenated geometry and the profiles the
+// action model reads along it; how a route continues (s_r) and how it is extended ahead.
 
 #include "interplay/map/map.hpp"
-#include "interplay/routing/lane_matching.hpp"
 
 #include <cstddef>
 #include <vector>
@@ -43,27 +42,6 @@ Route makeRoute(const Map& map, std::vector<LaneIndex> lanes, double start_s_m =
 /// Beyond its route hypothesis (l_H ahead) a rollout needs more road: the route extended by the
 /// straightest successor lane, repeatedly, until it is at least min_length_m long or ends.
 Route extendRoute(const Map& map, const Route& route, double min_length_m);
-
-/// Knobs of the route search.
-struct RouteSearchOptions {
-  double horizon_m = 30.0;       ///< l_H: metric length of a route ahead of the start position
-  std::size_t max_routes = 256;  ///< stop expanding (and say so in truncated) beyond this many
-};
-
-/// Result of a route search.
-struct RouteSet {
-  std::vector<Route> routes;
-  bool truncated = false;  ///< max_routes was reached
-};
-
-/// Breadth-first search from (lane, s) along successors until every branch reaches horizon_m
-/// ahead of s or a lane without successors. Routes are returned in search order.
-RouteSet searchRoutes(const Map& map, LaneIndex start_lane, double start_s_m,
-                      const RouteSearchOptions& options = {});
-
-/// The union of the searches from every matched lane, without duplicates.
-RouteSet searchRoutes(const Map& map, const std::vector<LaneMatch>& matches,
-                      const RouteSearchOptions& options = {});
 
 /// The matching function s_r of the paper: true when `next` (found later, from further ahead)
 /// implies the same decisions as `prev` wherever both are defined, i.e. next starts on a lane of
