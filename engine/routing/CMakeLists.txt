@@ -5,6 +5,7 @@ interplay_module(routing
     src/lane_matching.cpp
     src/route.cpp
     src/route_search.cpp
+    src/conflict_area.cpp
     src/route_relations.cpp
     src/map_report.cpp
   USES map
