@@ -4,6 +4,7 @@ interplay_module(kernels
     src/action_model.cpp
     src/resample.cpp
     src/weight.cpp
+    src/action_bounds.cpp
     src/propagate.cpp
     src/rollout.cpp
     src/scene_tables.cpp

@@ -1,5 +1,7 @@
 #include "interplay/kernels/rollout.hpp"
 
+#include "interplay/kernels/action_bounds.hpp"
+
 #include <cmath>
 #include <numbers>
 

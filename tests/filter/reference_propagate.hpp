@@ -3,6 +3,7 @@
 // relations, curvature and lane keeping are recomputed from the engine's Route objects for every
 // particle and agent, without the kernel's flattened tables or local projections.
 
+#include "interplay/kernels/action_bounds.hpp"
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/map/map.hpp"
 #include "interplay/routing/route.hpp"

@@ -3,6 +3,7 @@
 // from the south (minor road), V1 from the west and V2 from the east (main road).
 
 #include "interplay/filter/scene_tables_build.hpp"
+#include "interplay/kernels/action_bounds.hpp"
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/kernels/random.hpp"
 #include "interplay/map/json_map.hpp"

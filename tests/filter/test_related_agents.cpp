@@ -3,6 +3,7 @@
 // and the action bounds computed through them equal the bounds of the scan over all agents.
 
 #include "interplay/filter/scene_tables_build.hpp"
+#include "interplay/kernels/action_bounds.hpp"
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/kernels/random.hpp"
 #include "interplay/map/json_map.hpp"

@@ -1,8 +1,8 @@
 #pragma once
 // The transition of the scene particle filter: for every particle and agent, the action model's
-// influences (paper Table I) give an acceleration range, an action is sampled, and the kinematics
-// (eq. 2) with process noise Q move the agent. Parallel over particles; every draw is keyed by
-// (seed, step, agent, particle), so the result is the same for any thread count.
+// influences (paper Table I; action_bounds.hpp) give an acceleration range, an action is sampled,
+// and the kinematics (eq. 2) with process noise Q move the agent. Parallel over particles; every
+// draw is keyed by (seed, step, agent, particle), so the result is the same for any thread count.
 
 #include "interplay/kernels/action_model.hpp"
 #include "interplay/kernels/particle_store.hpp"
@@ -29,18 +29,6 @@ struct PropagateParams {
   /// Null: every bit is a hypothesis (the filter's case).
   const ManeuverBits* maneuver_known = nullptr;
 };
-
-/// The bounds of one agent's action in one particle, with the influences that made them.
-struct ActionBounds {
-  double vehicle_max = kInf, speed_limit = kInf, preceding = kInf, curvature = kInf, stop = kInf;
-  double conflict_max = kInf, conflict_min = -kInf;
-  double lane_keeping_yaw_rate = 0.0;
-  AccelRange range;  ///< the combination: min over upper bounds, max over lower bounds
-};
-
-/// The influences for agent `agent` in particle `particle` of `in` (read-only).
-ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, const PropagateParams& p,
-                          std::size_t agent, std::size_t particle);
 
 /// Propagates every active agent of every particle from `in` to `out` (same shape; `out` must not
 /// alias `in`). Agents without a route (off the map) move with zero-mean acceleration and keep their
