@@ -21,6 +21,9 @@ interplay_module(map
     src/map.cpp
     src/map_builder.cpp
     src/osm_loader.cpp
+    src/osm_xml.cpp
+    src/osm_lanelets.cpp
+    src/osm_regulatory.cpp
     src/json_map.cpp
     src/map_io.cpp
     src/svg.cpp
