@@ -5,5 +5,9 @@ interplay_module(filter
     src/config.cpp
     src/scene_tables_build.cpp
     src/scene_filter.cpp
+    src/route_hypotheses.cpp
+    src/maneuvers.cpp
+    src/initialisation.cpp
+    src/intentions.cpp
   USES routing kernels
   PRIVATE nlohmann_json::nlohmann_json TBB::tbb)
