@@ -7,6 +7,7 @@
 #include "interplay/map/map_io.hpp"
 #include "interplay/map/svg.hpp"
 #include "interplay/routing/map_report.hpp"
+#include "interplay/sim/paper_scenes.hpp"
 #include "interplay/sim/reproduce.hpp"
 #include "scale_command.hpp"
 

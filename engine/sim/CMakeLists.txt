@@ -4,6 +4,8 @@
 interplay_module(sim
   SOURCES
     src/simulator.cpp
+    src/sim_output.cpp
+    src/paper_scenes.cpp
     src/experiments.cpp
     src/reproduce.cpp
     src/scaling.cpp

@@ -5,6 +5,7 @@
 #include "interplay/map/map_io.hpp"
 #include "interplay/routing/lane_matching.hpp"
 #include "interplay/routing/route_search.hpp"
+#include "interplay/sim/paper_scenes.hpp"
 #include "interplay/sim/simulator.hpp"
 #include "support/test_support.hpp"
 

@@ -5,6 +5,7 @@
 #include "interplay/error.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/sim/experiments.hpp"
+#include "interplay/sim/paper_scenes.hpp"
 #include "interplay/sim/reproduce.hpp"
 
 #include <gtest/gtest.h>

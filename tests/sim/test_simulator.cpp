@@ -8,6 +8,7 @@
 #include "interplay/error.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/routing/route.hpp"
+#include "interplay/sim/paper_scenes.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -3,6 +3,7 @@
 // (schema in docs/reproduce.md) and a Markdown summary like the paper's tables.
 
 #include "interplay/sim/experiments.hpp"
+#include "interplay/sim/paper_scenes.hpp"
 
 #include <functional>
 #include <string>

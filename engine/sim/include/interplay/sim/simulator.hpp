@@ -81,10 +81,4 @@ void writeInteractionCsv(const SimResult& result, const std::string& path);
 /// Writes the sidecar JSON: per track its true route (lane ids) and passing orders.
 void writeSidecarJson(const SimResult& result, const std::string& path);
 
-/// Names of the scripted paper scenes: "scene1", "scene1b", "scene2", "tjunction", "roundabout".
-std::vector<std::string> paperSceneNames();
-
-/// A scripted scene with a seed. Throws InputError for an unknown name.
-SimScene paperScene(const std::string& name, std::uint64_t seed);
-
 }  // namespace interplay
