@@ -4,6 +4,9 @@ interplay_module(eval
   SOURCES
     src/tracks.cpp
     src/metrics.cpp
+    src/true_route.cpp
+    src/interacting.cpp
     src/evaluation.cpp
+    src/eval_report.cpp
   USES predict
   PRIVATE nlohmann_json::nlohmann_json)

@@ -1,6 +1,7 @@
 // Evaluation on recorded tracks: true-route matching, path distances, the replay and its report.
 #include "interplay/error.hpp"
 #include "interplay/eval/evaluation.hpp"
+#include "interplay/eval/interacting.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/map/map_io.hpp"
 #include "interplay/routing/lane_matching.hpp"

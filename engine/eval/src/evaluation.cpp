@@ -1,112 +1,35 @@
 #include "interplay/eval/evaluation.hpp"
 
+#include "eval_detail.hpp"
+
 #include "interplay/error.hpp"
+#include "interplay/eval/interacting.hpp"
 #include "interplay/eval/metrics.hpp"
 #include "interplay/predict/prediction_io.hpp"
 #include "interplay/predict/scene_predictor.hpp"
 #include "interplay/routing/lane_matching.hpp"
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <limits>
 #include <set>
-#include <sstream>
-#include <unordered_map>
 
 namespace interplay {
 
-const char* toString(RouteMatch::Status status) {
-  switch (status) {
-    case RouteMatch::Status::Determined: return "determined";
-    case RouteMatch::Status::Ambiguous: return "ambiguous";
-    case RouteMatch::Status::Unmatched: return "unmatched";
-    case RouteMatch::Status::NoHypotheses: return "no_hypotheses";
-  }
-  return "?";
-}
+bool eval_detail::isSceneModel(const std::string& name) { return name == "interactive" || name == "map-based"; }
 
-RouteMatch matchTrueRoute(const Map& map, std::span<const Route> hypotheses, std::span<const TrajectoryPoint> future,
-                          const RouteMatchOptions& options) {
-  RouteMatch out;
-  if (hypotheses.empty()) return out;
-  if (future.empty()) throw InputError("matchTrueRoute: the true future is empty");
-  for (std::size_t h = 0; h < hypotheses.size(); ++h) {
-    const Route& route = hypotheses[h];
-    const PolylineProjection now = route.path.project(Vec2(future[0].x, future[0].y));
-    const double s_end = std::min(now.s_m + options.horizon_m, route.length());
-    bool holds = true;
-    for (const TrajectoryPoint& p : future) {
-      const PolylineProjection q = route.path.project(Vec2(p.x, p.y));
-      if (q.s_m >= s_end - 1e-6) break;  // beyond what this hypothesis says
-      const std::size_t k = route.laneAt(q.s_m);
-      const double half_width = 0.5 * map.lane(route.lanes[k]).widthAt(q.s_m - route.lane_start_s_m[k]);
-      if (q.distance_m > half_width + options.lateral_margin_m) {
-        holds = false;
-        break;
-      }
-    }
-    if (holds) out.consistent.push_back(h);
-  }
-  if (out.consistent.empty()) out.status = RouteMatch::Status::Unmatched;
-  else if (out.consistent.size() == hypotheses.size()) out.status = RouteMatch::Status::Ambiguous;
-  else out.status = RouteMatch::Status::Determined;
-  return out;
+std::string eval_detail::horizonKey(double h) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", h);
+  return buf;
 }
 
 namespace {
 
-double pointSegmentDistance(const Vec2& p, const Vec2& a, const Vec2& b) {
-  const Vec2 ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double t = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (a + t * ab - p).norm();
-}
-
-// Segment i of a polyline (a single point is a zero-length segment).
-std::pair<Vec2, Vec2> segment(std::span<const TrajectoryPoint> pts, std::size_t i) {
-  const std::size_t j = std::min(i + 1, pts.size() - 1);
-  return {Vec2(pts[i].x, pts[i].y), Vec2(pts[j].x, pts[j].y)};
-}
-
-}  // namespace
-
-double pathDistance(std::span<const TrajectoryPoint> a, std::span<const TrajectoryPoint> b) {
-  double best = std::numeric_limits<double>::infinity();
-  if (a.empty() || b.empty()) return best;
-  const std::size_t na = std::max<std::size_t>(1, a.size() - 1), nb = std::max<std::size_t>(1, b.size() - 1);
-  for (std::size_t i = 0; i < na; ++i) {
-    const auto [a0, a1] = segment(a, i);
-    for (std::size_t j = 0; j < nb; ++j) {
-      const auto [b0, b1] = segment(b, j);
-      // Two segments: the distance is attained at an endpoint unless they intersect.
-      const Vec2 r = a1 - a0, s = b1 - b0;
-      const double denom = r.x() * s.y() - r.y() * s.x();
-      if (std::abs(denom) > 1e-12) {
-        const Vec2 d = b0 - a0;
-        const double t = (d.x() * s.y() - d.y() * s.x()) / denom, u = (d.x() * r.y() - d.y() * r.x()) / denom;
-        if (t >= 0.0 && t <= 1.0 && u >= 0.0 && u <= 1.0) return 0.0;
-      }
-      best = std::min({best, pointSegmentDistance(a0, b0, b1), pointSegmentDistance(a1, b0, b1),
-                       pointSegmentDistance(b0, a0, a1), pointSegmentDistance(b1, a0, a1)});
-    }
-  }
-  return best;
-}
-
-std::optional<double> MeanStat::mean() const {
-  if (n == 0) return std::nullopt;
-  return sum / static_cast<double>(n);
-}
-
-namespace {
-
-constexpr double kTimeEps_s = 1e-6;
-
-bool isSceneModel(const std::string& name) { return name == "interactive" || name == "map-based"; }
+using eval_detail::horizonKey;
+using eval_detail::isSceneModel;
+using eval_detail::kTimeEps_s;
 
 void checkModelName(const std::string& name) {
   if (isSceneModel(name) || name == "ctrv" || name == "cv") return;
@@ -130,12 +53,6 @@ std::unique_ptr<Predictor> makeModel(const std::string& name, std::shared_ptr<co
 bool isMultiple(double value, double step) {
   const double k = value / step;
   return k > 0.5 && std::abs(k - std::round(k)) < 1e-6;
-}
-
-std::string horizonKey(double h) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", h);
-  return buf;
 }
 
 MetricSet emptySet(std::size_t horizons) {
@@ -449,134 +366,6 @@ EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>
     report.warnings.push_back("more than half of the measurements are off the map's lanes: does the map cover the tracks?");
   report.wall_s = msSince(wall_start) / 1000.0;
   return report;
-}
-
-namespace {
-
-nlohmann::json meanJson(const MeanStat& m) {
-  const auto v = m.mean();
-  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
-}
-
-nlohmann::json perHorizon(const std::vector<MeanStat>& stats, const std::vector<double>& horizons) {
-  nlohmann::json j = nlohmann::json::object();
-  for (std::size_t h = 0; h < horizons.size(); ++h) j[horizonKey(horizons[h])] = meanJson(stats[h]);
-  return j;
-}
-
-nlohmann::json metricJson(const MetricSet& m, const std::vector<double>& horizons, bool scene_model) {
-  nlohmann::json j = nlohmann::json::object();
-  j["samples"] = m.samples;
-  nlohmann::json counts = nlohmann::json::object();
-  for (std::size_t h = 0; h < horizons.size(); ++h) counts[horizonKey(horizons[h])] = m.ml_fde[h].n;
-  j["samples_at"] = counts;
-  j["ml_fde"] = perHorizon(m.ml_fde, horizons);
-  j["wrmse"] = perHorizon(m.wrmse, horizons);
-  j["min_ade6"] = perHorizon(m.min_ade6, horizons);
-  j["min_fde6"] = perHorizon(m.min_fde6, horizons);
-  // INTERPRET defines its miss thresholds for 3 s.
-  nlohmann::json mr = nlohmann::json::object();
-  for (std::size_t h = 0; h < horizons.size(); ++h)
-    if (std::abs(horizons[h] - 3.0) < kTimeEps_s) mr["3"] = meanJson(m.miss[h]);
-  j["mr"] = mr;
-  j["nll"] = perHorizon(m.nll, horizons);
-  j["route_kl"] = scene_model ? meanJson(m.route_kl) : nlohmann::json(nullptr);
-  j["route_kl_samples"] = m.route_kl.n;
-  return j;
-}
-
-std::string cell(const std::optional<double>& v, int precision = 2) {
-  if (!v) return "-";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.*f", precision, *v);
-  return buf;
-}
-
-}  // namespace
-
-std::string evalReportToJson(const EvalReport& r, int indent) {
-  nlohmann::json j;
-  j["models"] = nlohmann::json::object();
-  nlohmann::json per_model = nlohmann::json::object();
-  for (const ModelReport& m : r.models) {
-    const bool scene = isSceneModel(m.name);
-    j["models"][m.name] = {{"all", metricJson(m.all, r.horizons_s, scene)},
-                           {"interacting", metricJson(m.interacting, r.horizons_s, scene)}};
-    nlohmann::json t = {{"update_ms_mean", meanJson(m.update_ms)}, {"predict_ms_mean", meanJson(m.predict_ms)},
-                        {"predictions", m.predict_ms.n}};
-    if (scene) {
-      t["combinations_rolled_out_mean"] = meanJson(m.combinations_rolled_out);
-      t["pruned_probability_mean"] = meanJson(m.pruned_probability);
-    }
-    per_model[m.name] = t;
-  }
-  j["runtime"] = {{"ms_per_step_mean", r.ms_per_step_mean}, {"ms_per_step_p99", r.ms_per_step_p99},
-                  {"agents_per_step_mean", r.agents_per_step_mean}, {"steps", r.steps},
-                  {"step_s", r.step_s}, {"timed_model", r.runtime_model}, {"models", per_model}, {"wall_s", r.wall_s}};
-  j["samples"] = r.samples;
-  j["interacting_samples"] = r.interacting_samples;
-  j["route_unmatched"] = r.route_unmatched;
-  j["route_match"] = {{"determined", r.route_determined}, {"ambiguous", r.route_ambiguous},
-                      {"unmatched", r.route_unmatched}, {"no_hypotheses", r.route_no_hypotheses}};
-  if (r.sidecar_checked > 0) j["route_match"]["sidecar"] = {{"checked", r.sidecar_checked}, {"agree", r.sidecar_agree}};
-  j["horizons_s"] = r.horizons_s;
-  j["files"] = r.files;
-  j["vehicle_tracks"] = r.vehicle_tracks;
-  j["pedestrian_tracks_ignored"] = r.pedestrian_tracks;
-  j["measurements"] = r.measurements;
-  j["measurements_off_map"] = r.measurements_off_map;
-  j["off_map_fraction"] = r.measurements ? static_cast<double>(r.measurements_off_map) / static_cast<double>(r.measurements) : 0.0;
-  j["warnings"] = r.warnings;
-  return j.dump(indent);
-}
-
-std::string evalReportTable(const EvalReport& r) {
-  std::ostringstream out;
-  for (const bool interacting : {false, true}) {
-    const std::size_t n = interacting ? r.interacting_samples : r.samples;
-    out << (interacting ? "Interacting subset" : "All samples") << " (" << n << " samples)\n";
-    out << "  model        ";
-    for (double h : r.horizons_s) out << "  FDE@" << horizonKey(h) << "s";
-    for (double h : r.horizons_s) out << " RMSE@" << horizonKey(h) << "s";
-    out << "  mADE6@3s mFDE6@3s  MR@3s  NLL@3s  routeKL\n";
-    for (const ModelReport& m : r.models) {
-      const MetricSet& s = interacting ? m.interacting : m.all;
-      char name[32];
-      std::snprintf(name, sizeof name, "  %-12s", m.name.c_str());
-      out << name;
-      auto col = [&](const std::optional<double>& v, int width, int precision = 2) {
-        const std::string c = cell(v, precision);
-        out << std::string(static_cast<std::size_t>(std::max<int>(1, width - static_cast<int>(c.size()))), ' ') << c;
-      };
-      for (std::size_t h = 0; h < r.horizons_s.size(); ++h) col(s.ml_fde[h].mean(), 8);
-      for (std::size_t h = 0; h < r.horizons_s.size(); ++h) col(s.wrmse[h].mean(), 9);
-      std::optional<std::size_t> h3;
-      for (std::size_t h = 0; h < r.horizons_s.size(); ++h)
-        if (std::abs(r.horizons_s[h] - 3.0) < kTimeEps_s) h3 = h;
-      col(h3 ? s.min_ade6[*h3].mean() : std::nullopt, 10);
-      col(h3 ? s.min_fde6[*h3].mean() : std::nullopt, 9);
-      col(h3 ? s.miss[*h3].mean() : std::nullopt, 7, 3);
-      col(h3 ? s.nll[*h3].mean() : std::nullopt, 8);
-      col(isSceneModel(m.name) ? s.route_kl.mean() : std::nullopt, 9, 3);
-      out << "\n";
-    }
-    out << "\n";
-  }
-  out << "Runtime (" << r.runtime_model << " model): " << cell(r.ms_per_step_mean) << " ms per step (mean), "
-      << cell(r.ms_per_step_p99) << " ms (p99), " << cell(r.agents_per_step_mean, 1) << " agents per step, " << r.steps
-      << " steps of " << horizonKey(r.step_s) << " s\n";
-  for (const ModelReport& m : r.models)
-    out << "  " << m.name << ": update " << cell(m.update_ms.mean()) << " ms, prediction " << cell(m.predict_ms.mean())
-        << " ms" << (isSceneModel(m.name) ? " (" + cell(m.combinations_rolled_out.mean(), 1) + " combinations rolled out)" : "")
-        << "\n";
-  out << "True routes: " << r.route_determined << " determined, " << r.route_ambiguous << " ambiguous, " << r.route_unmatched
-      << " unmatched, " << r.route_no_hypotheses << " off the map";
-  if (r.sidecar_checked > 0) out << "; sidecar truth agrees on " << r.sidecar_agree << " of " << r.sidecar_checked;
-  out << "\n";
-  out << "Measurements: " << r.measurements << " (" << r.measurements_off_map << " off the map's lanes); " << r.vehicle_tracks
-      << " vehicle tracks, " << r.pedestrian_tracks << " pedestrian/bicycle tracks ignored; wall time " << cell(r.wall_s, 1)
-      << " s\n";
-  return out.str();
 }
 
 }  // namespace interplay
