@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
-"""Writes the built-in map `grid` (engine/maps/grid.json): G x G unsignalized 4-way intersections,
+"""Writes the built-in map `grid` (engine/map/maps/grid.json): G x G unsignalized 4-way intersections,
 each laid out like `intersection4` (east-west priority, north-south yielding at a yield line),
 spaced D metres apart, joined by two-lane roads, with entry/exit roads at the border.
 
-Usage: python3 tools/make_grid_map.py > engine/maps/grid.json
+Usage: python3 tools/make_grid_map.py > engine/map/maps/grid.json
 Lane ids: road segments 10000 + 1000 * direction + 10 * road + segment (direction 1 east, 2 north,
 3 west, 4 south); connectors 1000 * (intersection + 1) + the intersection4 connector id (e.g. 1113 = intersection 0,
 from the south, straight; intersection n = column * G + row)."""

@@ -1,6 +1,6 @@
-// The paper's qualitative results on the simulated scenes (issue 5), checked on fixed seeds.
-// Claims that the engine does not meet on these seeds are kept as DISABLED_ tests; the numbers are
-// in `interplay reproduce`'s summary and in the closing note of issue 5.
+// The paper's qualitative results on the simulated scenes, checked on fixed seeds. Claims that the
+// engine does not meet on these seeds are kept as DISABLED_ tests; the numbers are in
+// `interplay reproduce`'s summary and in docs/reproduce.md ("Results on 20 seeds").
 
 #include "interplay/error.hpp"
 #include "interplay/map/json_map.hpp"
@@ -63,7 +63,7 @@ TEST(PaperScenes, Scene2MapBasedCommitsToARouteWhileV0IsHeldUp) {
   expectClaim("scene2", "map-based: some route above 0.6 before V1 has crossed", {1, 2, 3});
 }
 
-// Not met (see the note of issue 5): left and straight drift apart while V0 waits, because the
+// Not met (docs/reproduce.md): left and straight drift apart while V0 waits, because the
 // left-turn hypothesis explains the wait better (more conflict areas with V1's hypotheses).
 TEST(PaperScenes, DISABLED_Scene1LeftAndStraightStayTogetherWhileV0Waits) {
   expectClaim("scene1", "interactive: left and straight within 0.25 while V0 waits", {1, 2, 3});
