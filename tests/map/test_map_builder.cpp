@@ -67,6 +67,37 @@ TEST(MapBuilder, BuildsCentrelinePolygonAndWidthFromBounds) {
   EXPECT_TRUE(map.diagnostics().warnings.empty());
 }
 
+// The cross-section and the outline of a part of a lane, which the SVG drawing and the view page
+// draw conflict areas and stop lines with.
+TEST(Lane, CrossSectionAndOutlineOfAPart) {
+  MapBuilder b("test");
+  b.addLane(straightLane(1, {0, 0}, {10, 0}));
+  const Map map = b.build();
+  const Lane& lane = map.lane(0);
+  const auto [l, r] = lane.crossSectionAt(4.0);
+  EXPECT_NEAR((l - Vec2(4.0, 0.5 * kWidth)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((r - Vec2(4.0, -0.5 * kWidth)).norm(), 0.0, 1e-9);
+  const auto [l_end, r_end] = lane.crossSectionAt(99.0);  // clamped to the end
+  EXPECT_NEAR(l_end.x(), 10.0, 1e-9);
+  EXPECT_NEAR(r_end.x(), 10.0, 1e-9);
+  const std::vector<Vec2> part = lane.outline(2.0, 6.0);
+  ASSERT_GE(part.size(), 4u);
+  ASSERT_EQ(part.size() % 2, 0u);  // one point on each bound per cross-section
+  const std::size_t half = part.size() / 2;
+  for (std::size_t i = 0; i < half; ++i) {  // the right bound forward, then the left bound back
+    EXPECT_NEAR(part[i].y(), -0.5 * kWidth, 1e-9);
+    EXPECT_NEAR(part[half + i].y(), 0.5 * kWidth, 1e-9);
+    EXPECT_NEAR(part[half + i].x(), part[half - 1 - i].x(), 1e-9);
+    if (i > 0) {
+      EXPECT_GT(part[i].x(), part[i - 1].x());
+    }
+  }
+  EXPECT_NEAR(part.front().x(), 2.0, 1e-9);
+  EXPECT_NEAR(part[half - 1].x(), 6.0, 1e-9);
+  EXPECT_NEAR(signedArea(part), 4.0 * kWidth, 1e-9);
+  EXPECT_NEAR(signedArea(lane.outline(0.0, lane.length())), signedArea(lane.polygon), 1e-9);
+}
+
 TEST(MapBuilder, DerivesSuccessorsFromSharedEndCrossSections) {
   MapBuilder b("test");
   b.addLane(straightLane(1, {0, 0}, {10, 0}));

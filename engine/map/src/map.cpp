@@ -6,17 +6,35 @@
 
 namespace interplay {
 
-double Lane::widthAt(double s_m) const {
+std::pair<Vec2, Vec2> Lane::crossSectionAt(double s_m) const {
   const double s = std::clamp(s_m, 0.0, length());
   const std::size_t i = centerline.segmentAt(s);
   const auto& cs = centerline.arcLengths();
   const double len = cs[i + 1] - cs[i];
-  const double t = len > 0.0 ? (s - cs[i]) / len : 0.0;
+  const double t = len > 0.0 ? std::clamp((s - cs[i]) / len, 0.0, 1.0) : 0.0;
   const auto& L = left.points();
   const auto& R = right.points();
-  const Vec2 l = L[i] + t * (L[i + 1] - L[i]);
-  const Vec2 r = R[i] + t * (R[i + 1] - R[i]);
+  return {L[i] + t * (L[i + 1] - L[i]), R[i] + t * (R[i + 1] - R[i])};
+}
+
+double Lane::widthAt(double s_m) const {
+  const auto [l, r] = crossSectionAt(s_m);
   return (l - r).norm();
+}
+
+std::vector<Vec2> Lane::outline(double s0_m, double s1_m) const {
+  std::vector<Vec2> forward, back;  // along the right bound, along the left bound
+  auto section = [&](double s) {
+    const auto [l, r] = crossSectionAt(s);
+    back.push_back(l);
+    forward.push_back(r);
+  };
+  section(s0_m);
+  for (double s : centerline.arcLengths())
+    if (s > s0_m && s < s1_m) section(s);
+  section(s1_m);
+  forward.insert(forward.end(), back.rbegin(), back.rend());
+  return forward;
 }
 
 const Lane& Map::lane(LaneIndex index) const {

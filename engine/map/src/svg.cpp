@@ -38,28 +38,6 @@ class SvgWriter {
   double ppm_;
 };
 
-// The part of a lane between two arc lengths, as a closed outline.
-std::vector<Vec2> strip(const Lane& lane, double s0, double s1) {
-  std::vector<Vec2> right, left;
-  const auto& cs = lane.centerline.arcLengths();
-  auto section = [&](double s) {
-    const std::size_t i = lane.centerline.segmentAt(s);
-    const double len = cs[i + 1] - cs[i];
-    const double t = len > 0.0 ? std::clamp((s - cs[i]) / len, 0.0, 1.0) : 0.0;
-    const auto& L = lane.left.points();
-    const auto& R = lane.right.points();
-    right.push_back(R[i] + t * (R[i + 1] - R[i]));
-    left.push_back(L[i] + t * (L[i + 1] - L[i]));
-  };
-  section(s0);
-  for (double s : cs)
-    if (s > s0 && s < s1) section(s);
-  section(s1);
-  std::vector<Vec2> out(right.begin(), right.end());
-  out.insert(out.end(), left.rbegin(), left.rend());
-  return out;
-}
-
 }  // namespace
 
 std::string mapToSvg(const Map& map, const SvgOptions& options) {
@@ -100,7 +78,7 @@ std::string mapToSvg(const Map& map, const SvgOptions& options) {
       const char* colour = ov.kind == OverlapKind::Crossing ? "#dd2222" : "#2255dd";
       const Lane& la = map.lanes()[ov.a];
       const Lane& lb = map.lanes()[ov.b];
-      for (const auto& pts : {strip(la, ov.a_entry_s_m, ov.a_exit_s_m), strip(lb, ov.b_entry_s_m, ov.b_exit_s_m)})
+      for (const auto& pts : {la.outline(ov.a_entry_s_m, ov.a_exit_s_m), lb.outline(ov.b_entry_s_m, ov.b_exit_s_m)})
         os << "<polygon points=\"" << w.points(pts) << "\" fill=\"" << colour << "\" fill-opacity=\"0.18\" stroke=\"none\"><title>"
            << (ov.kind == OverlapKind::Crossing ? "crossing " : "merging ") << la.id << " / " << lb.id << "</title></polygon>\n";
     }
@@ -110,11 +88,8 @@ std::string mapToSvg(const Map& map, const SvgOptions& options) {
     os << "<g id=\"stop_lines\">\n";
     for (const Lane& lane : map.lanes())
       for (const StopLine& sl : lane.stop_lines) {
-        const Vec2 c = lane.centerline.pointAt(sl.s_m);
-        const double h = lane.centerline.headingAt(sl.s_m);
-        const Vec2 n(-std::sin(h), std::cos(h));
-        const double half = 0.5 * lane.widthAt(sl.s_m);
-        os << "<line " << w.xy(c + half * n, "1") << " " << w.xy(c - half * n, "2") << " stroke=\""
+        const auto [l, r] = lane.crossSectionAt(sl.s_m);
+        os << "<line " << w.xy(l, "1") << " " << w.xy(r, "2") << " stroke=\""
            << (sl.must_stop ? "#cc0000" : "#ee8800") << "\" stroke-width=\"" << w.px(0.4) << "\"";
         if (!sl.must_stop) os << " stroke-dasharray=\"" << w.px(0.6) << "\"";
         os << "><title>" << (sl.must_stop ? "stop line " : "yield line ") << sl.source_id << " on lane " << lane.id

@@ -12,6 +12,7 @@
 #include <span>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace interplay {
@@ -73,6 +74,11 @@ struct Lane {
   double length() const { return centerline.length(); }
   /// Lane width at arc length s (distance between the bounds' cross-section points).
   double widthAt(double s_m) const;
+  /// The bounds' cross-section at arc length s (clamped to the lane): {left point, right point}.
+  std::pair<Vec2, Vec2> crossSectionAt(double s_m) const;
+  /// The part of the lane between arc lengths s0 <= s1 (clamped) as a closed outline: the right
+  /// bound forward, then the left bound backward.
+  std::vector<Vec2> outline(double s0_m, double s1_m) const;
 };
 
 /// How the areas of two lanes overlap, judged from the lane graph.
