@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace interplay {
@@ -159,6 +160,23 @@ TEST(TrackReader, SliceKeepsTheFirstSeconds) {
   ASSERT_EQ(s.vehicles.size(), 1u);
   EXPECT_EQ(s.vehicles[0].points.size(), 2u);
   EXPECT_EQ(s.last_frame, 2);
+}
+
+TEST(TrackReader, WindowKeepsTheTimesBetween) {
+  const TrackFile f = parse(std::string(kHeader) + "1,1,100,car,1,0,10,0,0,4,2\n1,2,200,car,2,0,10,0,0,4,2\n"
+                                                   "1,3,300,car,3,0,10,0,0,4,2\n2,4,400,car,9,0,10,0,0,4,2\n"
+                                                   "2,5,500,car,9,0,10,0,0,4,2\n");
+  const TrackFile w = windowTracks(f, 0.2, 0.4);
+  ASSERT_EQ(w.vehicles.size(), 2u);
+  EXPECT_EQ(w.vehicles[0].points.size(), 2u);  // 200 and 300 ms
+  EXPECT_EQ(w.vehicles[0].points.front().timestamp_ms, 200);
+  EXPECT_EQ(w.vehicles[1].points.size(), 1u);  // 400 ms
+  EXPECT_EQ(w.first_frame, 2);
+  EXPECT_EQ(w.last_frame, 4);
+  const TrackFile late = windowTracks(f, 0.45, std::numeric_limits<double>::infinity());
+  ASSERT_EQ(late.vehicles.size(), 1u);
+  EXPECT_EQ(late.vehicles[0].id, 2);
+  EXPECT_TRUE(windowTracks(f, 1.0, 2.0).vehicles.empty());
 }
 
 TEST(TrackReader, SidecarRoutes) {

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -259,20 +260,38 @@ TrackFile readTrackCsv(const std::string& path) {
   return parseTrackCsv(in, path);
 }
 
-TrackFile sliceTracks(const TrackFile& file, double duration_s) {
+TrackFile windowTracks(const TrackFile& file, double from_s, double to_s) {
+  auto ms = [](double s, std::int64_t unbounded) {
+    return std::isfinite(s) ? static_cast<std::int64_t>(std::llround(s * 1000.0)) : unbounded;
+  };
+  const std::int64_t from_ms = ms(from_s, std::numeric_limits<std::int64_t>::min());
+  const std::int64_t to_ms = ms(to_s, std::numeric_limits<std::int64_t>::max());
   TrackFile out = file;
   out.vehicles.clear();
-  const std::int64_t t_first = file.first_frame * file.frame_period_ms;
-  std::int64_t offset = 0;
-  if (!file.vehicles.empty()) offset = file.vehicles.front().points.front().timestamp_ms - file.vehicles.front().points.front().frame_id * file.frame_period_ms;
-  const auto last_ms = static_cast<std::int64_t>(std::llround(static_cast<double>(t_first + offset) + duration_s * 1000.0));
   for (const Track& t : file.vehicles) {
     Track kept = t;
-    std::erase_if(kept.points, [&](const TrackPoint& p) { return p.timestamp_ms > last_ms; });
+    std::erase_if(kept.points, [&](const TrackPoint& p) { return p.timestamp_ms < from_ms || p.timestamp_ms > to_ms; });
     if (!kept.points.empty()) out.vehicles.push_back(std::move(kept));
   }
-  out.last_frame = std::min(file.last_frame, (last_ms - offset) / file.frame_period_ms);
+  if (out.vehicles.empty()) {
+    out.first_frame = out.last_frame = 0;
+    return out;
+  }
+  out.first_frame = std::numeric_limits<std::int64_t>::max();
+  out.last_frame = std::numeric_limits<std::int64_t>::min();
+  for (const Track& t : out.vehicles) {
+    out.first_frame = std::min(out.first_frame, t.points.front().frame_id);
+    out.last_frame = std::max(out.last_frame, t.points.back().frame_id);
+  }
   return out;
+}
+
+TrackFile sliceTracks(const TrackFile& file, double duration_s) {
+  if (file.vehicles.empty()) return file;
+  const TrackPoint& any = file.vehicles.front().points.front();
+  const std::int64_t offset = any.timestamp_ms - any.frame_id * file.frame_period_ms;
+  const double first_s = static_cast<double>(file.first_frame * file.frame_period_ms + offset) / 1000.0;
+  return windowTracks(file, -std::numeric_limits<double>::infinity(), first_s + duration_s);
 }
 
 std::map<AgentId, std::vector<LaneId>> readSidecarRoutes(const std::string& path) {

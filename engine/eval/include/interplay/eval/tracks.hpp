@@ -71,6 +71,11 @@ TrackFile parseTrackCsv(std::istream& in, const std::string& name);
 /// tracks left without points with them.
 TrackFile sliceTracks(const TrackFile& file, double duration_s);
 
+/// The points recorded between from_s and to_s (the recording's times, timestamp_ms / 1000, both
+/// included; +-infinity: unbounded); tracks left without points are dropped, and first_frame and
+/// last_frame are those of the points kept (0 when none are).
+TrackFile windowTracks(const TrackFile& file, double from_s, double to_s);
+
 /// True routes of simulated vehicles, by track id, from a sidecar JSON written by
 /// writeSidecarJson (simulator.hpp): {"tracks": [{"track_id": 1, "route": [lane ids], ...}]}.
 /// Throws InputError naming the file and the entry for a malformed file.
