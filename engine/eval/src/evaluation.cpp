@@ -197,6 +197,9 @@ EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>
 
     std::vector<std::unique_ptr<Predictor>> models;
     for (const std::string& m : options.models) models.push_back(makeModel(m, map, options));
+    std::vector<const Predictor*> model_views;
+    for (const auto& m : models) model_views.push_back(m.get());
+    if (options.observer) options.observer->beginFile(fi, file);
     std::set<AgentId> tracked;  // ids the models know
 
     for (std::int64_t now_ms = t_first_ms; now_ms <= t_last_ms; now_ms += step_ms) {
@@ -232,6 +235,7 @@ EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>
         report.models[m].update_ms.add(ms);
         if (m == runtime_index) runtime_steps.push_back(ms);
       }
+      if (options.observer) options.observer->updated(t, model_views);
       for (const AgentId id : present) tracked.insert(id);
       agents_sum += static_cast<double>(tracked.size());
       ++report.steps;
@@ -279,6 +283,7 @@ EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>
             const auto t_predict = std::chrono::steady_clock::now();
             const ScenePrediction prediction = models[m]->predict(popt);
             mr.predict_ms.add(msSince(t_predict));
+            if (options.observer) options.observer->predicted(m, *models[m], prediction);
             const auto* scene = dynamic_cast<const ScenePredictor*>(models[m].get());
             if (scene) {
               mr.combinations_rolled_out.add(static_cast<double>(prediction.combinations.size()));
@@ -353,6 +358,7 @@ EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>
       frames_done += static_cast<std::size_t>(std::min(step_ms, t_last_ms - now_ms + 1) / file.frame_period_ms);
       if (options.progress) options.progress({std::min(frames_done, frames_total), frames_total, fi, files.size()});
     }
+    if (options.observer) options.observer->endFile(fi);
   }
   if (options.progress) options.progress({frames_total, frames_total, files.empty() ? 0 : files.size() - 1, files.size()});
   if (report.samples == 0)

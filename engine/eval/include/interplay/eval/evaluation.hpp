@@ -5,6 +5,7 @@
 // mixture NLL, and the route KL divergence (eq. 6) against the route hypothesis the vehicle actually
 // drove, for all samples and for the interacting subset.
 #include "interplay/eval/eval_report.hpp"
+#include "interplay/eval/replay_observer.hpp"
 #include "interplay/eval/tracks.hpp"
 #include "interplay/eval/true_route.hpp"
 #include "interplay/filter/config.hpp"
@@ -52,6 +53,8 @@ struct EvalOptions {
   std::ostream* interpret_csv = nullptr;
   std::string interpret_model;          ///< default: the first model
   std::function<void(const EvalProgress&)> progress;
+  /// Sees every step and prediction of the replay (e.g. `interplay view`); nullptr: none.
+  ReplayObserver* observer = nullptr;
 };
 
 /// Replays the files (each from its first frame, models reset in between) and evaluates. Throws
