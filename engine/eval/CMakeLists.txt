@@ -8,5 +8,6 @@ interplay_module(eval
     src/interacting.cpp
     src/evaluation.cpp
     src/eval_report.cpp
+    src/view_data.cpp
   USES predict
   PRIVATE nlohmann_json::nlohmann_json)

@@ -8,6 +8,7 @@
 #include "interplay/routing/route_search.hpp"
 #include "interplay/sim/paper_scenes.hpp"
 #include "interplay/sim/simulator.hpp"
+#include "sim_recording.hpp"
 #include "support/test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -104,27 +105,8 @@ TEST(PathDistance, SegmentsPointsAndCrossings) {
   EXPECT_TRUE(std::isinf(pathDistance({}, pts({{0, 0}}))));
 }
 
-// A simulated scene written in the dataset's layout and read back, like a recording.
-struct SimFiles {
-  TrackFile file;
-  std::map<AgentId, std::vector<LaneId>> routes;
-  std::shared_ptr<const Map> map;
-};
-
-SimFiles simulatedRecording(const std::string& scene, std::uint64_t seed) {
-  SimFiles out;
-  const SimScene sc = paperScene(scene, seed);
-  out.map = builtin(sc.map);
-  const SimResult sim = simulate(*out.map, sc);
-  const auto dir = std::filesystem::temp_directory_path() / ("interplay_eval_" + scene + "_" + std::to_string(seed));
-  std::filesystem::create_directories(dir);
-  writeInteractionCsv(sim, (dir / "vehicle_tracks_000.csv").string());
-  writeSidecarJson(sim, (dir / "vehicle_tracks_000.json").string());
-  out.file = readTrackCsv((dir / "vehicle_tracks_000.csv").string());
-  out.routes = readSidecarRoutes((dir / "vehicle_tracks_000.json").string());
-  std::filesystem::remove_all(dir);
-  return out;
-}
+using test::SimFiles;
+using test::simulatedRecording;
 
 EvalOptions smallOptions() {
   EvalOptions o;
