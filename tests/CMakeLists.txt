@@ -75,6 +75,10 @@ add_test(NAME plot.reproduce COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test
 # The scaling driver end to end on a tiny grid (JSON, CSV, plot when matplotlib is there).
 add_test(NAME cli.scale COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_scale_cli.sh $<TARGET_FILE:interplay>)
 
+# `interplay view`, `eval --view` and the demo's page end to end: options, errors, no overwrite,
+# a self-contained page.
+add_test(NAME cli.view COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_view_cli.sh $<TARGET_FILE:interplay>)
+
 # The embedding interfaces: the C ABI from a C program, the reference output for the pytest suite,
 # and an external consumer project built against `cmake --install` into a temporary prefix.
 enable_language(C)

@@ -1,6 +1,7 @@
 #include "eval_command.hpp"
 
 #include "cli_common.hpp"
+#include "view_command.hpp"
 #include "interplay/error.hpp"
 #include "interplay/eval/evaluation.hpp"
 #include "interplay/eval/tracks.hpp"
@@ -71,6 +72,68 @@ std::size_t countPedestrianFile(const std::string& vehicle_csv) {
 
 }  // namespace
 
+void addReplayOptions(CLI::App* sub, EvalCommand& cmd) {
+  std::string models;
+  for (const std::string& m : cmd.models) models += (models.empty() ? "" : ",") + m;
+  sub->add_option("--origin", cmd.origin, "LAT,LON origin of the UTM projection (default 0,0, the INTERACTION convention)");
+  sub->add_option("--models", cmd.models, "Comma-separated models of interactive, map-based, ctrv, cv (default " + models + ")")
+      ->delimiter(',');
+  sub->add_option("--preset", cmd.preset,
+                  "Filter preset (default 'interaction', tuned on EP0 vehicle_tracks_000; see docs/config.md)");
+  sub->add_option("--config", cmd.config, "Filter configuration JSON (overrides --preset)");
+  sub->add_option("--particles", cmd.particles, "Particles N (default: the configuration's)")->check(CLI::PositiveNumber);
+  sub->add_option("--threads", cmd.threads, "Worker threads (default: the configuration's; 0 = all cores)")->check(CLI::NonNegativeNumber);
+  sub->add_option("--seed", cmd.seed, "Filter seed (default: the configuration's)")->each([&](const std::string&) { cmd.seed_given = true; });
+  sub->add_option("--max-combinations", cmd.max_combinations,
+                  "Rollouts per prediction of the scene models, most probable first (default 64; 0 = all)");
+  sub->add_flag("!--no-progress", cmd.progress, "No progress bar on stderr");
+}
+
+EvalOptions replayOptions(const EvalCommand& cmd) {
+  EvalOptions options;
+  if (!cmd.config.empty() && !cmd.preset.empty()) throw InputError("give --preset or --config, not both");
+  options.filter = cmd.config.empty() ? preset(cmd.preset.empty() ? "interaction" : cmd.preset) : loadFilterConfig(cmd.config);
+  if (cmd.particles > 0) options.filter.particles = cmd.particles;
+  if (cmd.threads >= 0) options.filter.threads = static_cast<unsigned>(cmd.threads);
+  if (cmd.seed_given) options.filter.seed = cmd.seed;
+  validate(options.filter);
+  options.models = cmd.models;
+  options.max_combinations = cmd.max_combinations;
+  return options;
+}
+
+std::shared_ptr<const Map> loadReplayMap(const std::string& path, const EvalCommand& cmd) {
+  MapLoadOptions map_options;
+  if (!cmd.origin.empty()) std::tie(map_options.origin_lat_deg, map_options.origin_lon_deg) = parseOrigin(cmd.origin);
+  return std::make_shared<const Map>(loadMap(path, map_options));
+}
+
+LoadedTracks loadTracks(const std::string& csv_path) {
+  LoadedTracks out{readTrackCsv(csv_path), {}};
+  const fs::path sidecar = fs::path(csv_path).replace_extension(".json");
+  if (fs::exists(sidecar)) {
+    out.true_routes = readSidecarRoutes(sidecar.string());
+    std::cerr << "true routes from " << sidecar.string() << "\n";
+  }
+  return out;
+}
+
+std::function<void(const EvalProgress&)> replayProgressBar() {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last = std::make_shared<std::chrono::steady_clock::time_point>(t0 - std::chrono::seconds(1));
+  return [t0, last](const EvalProgress& p) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - *last < std::chrono::milliseconds(200) && p.frames_done < p.frames_total) return;
+    *last = now;
+    const double elapsed = std::chrono::duration<double>(now - t0).count();
+    const double fps = elapsed > 0 ? static_cast<double>(p.frames_done) / elapsed : 0.0;
+    char what[96];
+    std::snprintf(what, sizeof what, "file %zu/%zu, %zu/%zu frames, %.0f frames/s", p.file + 1, p.files, p.frames_done,
+                  p.frames_total, fps);
+    progressBar(what, p.frames_total ? static_cast<double>(p.frames_done) / static_cast<double>(p.frames_total) : 1.0, t0);
+  };
+}
+
 CLI::App* addEvalCommand(CLI::App& app, EvalCommand& cmd) {
   CLI::App* eval = app.add_subcommand(
       "eval",
@@ -80,28 +143,21 @@ CLI::App* addEvalCommand(CLI::App& app, EvalCommand& cmd) {
       "all samples and on the interacting subset. Give --map and --tracks, or --dataset and --scenario. See\n"
       "docs/eval.md.");
   eval->add_option("--map", cmd.map, "Lanelet2 OSM map (or .json / builtin:NAME)");
-  eval->add_option("--origin", cmd.origin, "LAT,LON origin of the UTM projection (default 0,0, the INTERACTION convention)");
   eval->add_option("--tracks", cmd.tracks, "Track CSV (repeatable); each file is replayed on its own")->take_all();
   eval->add_option("--dataset", cmd.dataset, "Dataset root with maps/NAME.osm and recorded_trackfiles/NAME/");
   eval->add_option("--scenario", cmd.scenario, "Scenario NAME in the dataset, e.g. DR_USA_Intersection_EP0");
   eval->add_option("--files", cmd.files, "With --dataset: which files, e.g. 000,001 (default all)")->delimiter(',');
-  eval->add_option("--models", cmd.models, "Comma-separated models (default interactive,map-based,ctrv,cv)")->delimiter(',');
   eval->add_option("--horizons", cmd.horizons, "Comma-separated horizons in s (default 1,2,3,5)")->delimiter(',');
-  eval->add_option("--preset", cmd.preset,
-                   "Filter preset (default 'interaction', tuned on EP0 vehicle_tracks_000; see docs/config.md)");
-  eval->add_option("--config", cmd.config, "Filter configuration JSON (overrides --preset)");
-  eval->add_option("--particles", cmd.particles, "Particles N (default: the configuration's)")->check(CLI::PositiveNumber);
-  eval->add_option("--threads", cmd.threads, "Worker threads (default: the configuration's; 0 = all cores)")->check(CLI::NonNegativeNumber);
-  eval->add_option("--seed", cmd.seed, "Filter seed (default: the configuration's)")->each([&](const std::string&) { cmd.seed_given = true; });
-  eval->add_option("--max-combinations", cmd.max_combinations,
-                   "Rollouts per prediction of the scene models, most probable first (default 64; 0 = all)");
+  addReplayOptions(eval, cmd);
   eval->add_option("--duration", cmd.max_seconds, "Evaluate only the first S seconds of every file (default: all)")
       ->check(CLI::NonNegativeNumber);
   eval->add_option("--json", cmd.json, "Write the report as one JSON object to this file");
   eval->add_option("--predictions", cmd.predictions,
                    "Write the first model's predictions in the INTERPRET submission CSV layout to this file");
-  eval->add_flag("--force", cmd.force, "Overwrite the --json and --predictions files if they exist");
-  eval->add_flag("!--no-progress", cmd.progress, "No progress bar on stderr");
+  eval->add_option("--view", cmd.view,
+                   "Write the replay page of every file (as `interplay view`: DIR/NAME.html for NAME.csv, every model, the\n"
+                   "longest horizon) into this folder (created if missing)");
+  eval->add_flag("--force", cmd.force, "Overwrite the --json, --predictions and --view files if they exist");
   return eval;
 }
 
@@ -118,53 +174,27 @@ int runEval(const EvalCommand& cmd) {
   for (const std::string& out : {cmd.json, cmd.predictions})
     if (!out.empty() && !cmd.force && fs::exists(out))
       throw InputError(out + ": exists; not overwritten (pass --force to replace it)");
+  std::vector<std::string> pages;
+  if (!cmd.view.empty()) pages = viewPagePaths(cmd.view, track_paths, cmd.force);
 
-  EvalOptions options;
-  options.filter = cmd.config.empty() ? preset(cmd.preset.empty() ? "interaction" : cmd.preset) : loadFilterConfig(cmd.config);
-  if (!cmd.config.empty() && !cmd.preset.empty()) throw InputError("give --preset or --config, not both");
-  if (cmd.particles > 0) options.filter.particles = cmd.particles;
-  if (cmd.threads >= 0) options.filter.threads = static_cast<unsigned>(cmd.threads);
-  if (cmd.seed_given) options.filter.seed = cmd.seed;
-  validate(options.filter);
-  options.models = cmd.models;
+  EvalOptions options = replayOptions(cmd);
   options.horizons_s = cmd.horizons;
-  options.max_combinations = cmd.max_combinations;
 
-  MapLoadOptions map_options;
-  if (!cmd.origin.empty()) std::tie(map_options.origin_lat_deg, map_options.origin_lon_deg) = parseOrigin(cmd.origin);
-  auto map = std::make_shared<const Map>(loadMap(map_path, map_options));
+  auto map = loadReplayMap(map_path, cmd);
   std::vector<TrackFile> files;
   std::size_t pedestrians = 0;
   for (const std::string& p : track_paths) {
-    TrackFile f = readTrackCsv(p);
-    if (cmd.max_seconds > 0.0) f = sliceTracks(f, cmd.max_seconds);
+    LoadedTracks loaded = loadTracks(p);
+    if (cmd.max_seconds > 0.0) loaded.file = sliceTracks(loaded.file, cmd.max_seconds);
     pedestrians += countPedestrianFile(p);
-    const fs::path sidecar = fs::path(p).replace_extension(".json");
-    std::map<AgentId, std::vector<LaneId>> truth;
-    if (fs::exists(sidecar)) {
-      truth = readSidecarRoutes(sidecar.string());
-      std::cerr << "true routes from " << sidecar.string() << "\n";
-    }
-    options.true_routes.push_back(std::move(truth));
-    files.push_back(std::move(f));
+    options.true_routes.push_back(std::move(loaded.true_routes));
+    files.push_back(std::move(loaded.file));
   }
   std::ostringstream interpret;
   if (!cmd.predictions.empty()) options.interpret_csv = &interpret;
-  const auto t0 = std::chrono::steady_clock::now();
-  auto last = t0 - std::chrono::seconds(1);
-  if (cmd.progress)
-    options.progress = [&](const EvalProgress& p) {
-      const auto now = std::chrono::steady_clock::now();
-      if (now - last < std::chrono::milliseconds(200) && p.frames_done < p.frames_total) return;
-      last = now;
-      const double elapsed = std::chrono::duration<double>(now - t0).count();
-      const double fps = elapsed > 0 ? static_cast<double>(p.frames_done) / elapsed : 0.0;
-      char what[96];
-      std::snprintf(what, sizeof what, "file %zu/%zu, %zu/%zu frames, %.0f frames/s", p.file + 1, p.files, p.frames_done,
-                    p.frames_total, fps);
-      progressBar(what, p.frames_total ? static_cast<double>(p.frames_done) / static_cast<double>(p.frames_total) : 1.0, t0);
-    };
-  EvalReport report = evaluate(map, files, options);
+  if (cmd.progress) options.progress = replayProgressBar();
+  EvalReport report = pages.empty() ? evaluate(map, files, options)
+                                    : evaluateWithPages(map, files, options, evalViewOptions(options, map_path), pages);
   report.pedestrian_tracks += pedestrians;
   std::cout << "interplay eval: " << map_path << ", " << files.size() << " track file(s), preset '" << options.filter.preset
             << "', N = " << options.filter.particles << ", step " << options.filter.action.dt_s << " s\n\n"
@@ -178,6 +208,7 @@ int runEval(const EvalCommand& cmd) {
     writeFileOnce(cmd.predictions, interpret.str(), true);
     std::cout << "wrote " << cmd.predictions << "\n";
   }
+  printWrittenPages(pages);
   return 0;
 }
 

@@ -1,8 +1,16 @@
 #pragma once
-// `interplay eval`: the evaluation on recorded INTERACTION tracks (engine/include/interplay/evaluation.hpp).
+// `interplay eval`: the evaluation on recorded INTERACTION tracks (interplay/eval/evaluation.hpp),
+// and the parts of it that `interplay view` shares: the model options, the map and track loading,
+// the progress bar.
+#include "interplay/eval/evaluation.hpp"
+#include "interplay/eval/tracks.hpp"
+#include "interplay/map/map.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
+#include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -23,6 +31,7 @@ struct EvalCommand {
   std::string config;
   std::string preset;
   std::string json, predictions;
+  std::string view;           // folder for one replay page per file (empty: none)
   std::size_t max_combinations = 64;
   double max_seconds = 0.0;   // evaluate only the first seconds of every file (0: all)
   bool force = false;
@@ -32,5 +41,24 @@ struct EvalCommand {
 /// Adds the subcommand's options to `app` and returns it.
 CLI::App* addEvalCommand(CLI::App& app, EvalCommand& cmd);
 int runEval(const EvalCommand& cmd);
+
+/// The options of the replay that eval and view share: --origin, --models (default: the current
+/// cmd.models), --preset, --config, --particles, --threads, --seed, --max-combinations, --no-progress.
+void addReplayOptions(CLI::App* sub, EvalCommand& cmd);
+/// The evaluation settings of those options (filter configuration, models, rollouts); throws
+/// InputError for a bad choice.
+EvalOptions replayOptions(const EvalCommand& cmd);
+/// The map of --map (or the dataset's), with --origin.
+std::shared_ptr<const Map> loadReplayMap(const std::string& path, const EvalCommand& cmd);
+
+/// A track file and the true routes of its sidecar JSON (FILE.json beside FILE.csv), if any.
+struct LoadedTracks {
+  TrackFile file;
+  std::map<AgentId, std::vector<LaneId>> true_routes;
+};
+LoadedTracks loadTracks(const std::string& csv_path);
+
+/// A progress bar for evaluate() on stderr (at most 5 updates a second).
+std::function<void(const EvalProgress&)> replayProgressBar();
 
 }  // namespace interplay::cli

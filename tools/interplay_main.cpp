@@ -9,7 +9,9 @@
 #include "interplay/routing/map_report.hpp"
 #include "interplay/sim/paper_scenes.hpp"
 #include "interplay/sim/reproduce.hpp"
+#include "interplay/sim/simulator.hpp"
 #include "scale_command.hpp"
+#include "view_command.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -100,8 +102,12 @@ struct DemoCommand {
 int runDemo(const DemoCommand& cmd) {
   namespace fs = std::filesystem;
   const std::string json_path = (fs::path(cmd.out) / "reproduce.json").string();
-  if (cmd.out_given && !cmd.force && fs::exists(json_path))
-    throw interplay::InputError(json_path + ": exists; not overwritten (pass --force to replace it)");
+  const std::string csv_path = (fs::path(cmd.out) / "scene1_tracks.csv").string();
+  const std::string sidecar_path = (fs::path(cmd.out) / "scene1_tracks.json").string();
+  const std::string page_path = (fs::path(cmd.out) / "scene1.html").string();
+  for (const auto& p : {json_path, csv_path, sidecar_path, page_path})
+    if (cmd.out_given && !cmd.force && fs::exists(p))
+      throw interplay::InputError(p + ": exists; not overwritten (pass --force to replace it)");
   fs::create_directories(cmd.out);
   const interplay::SimScene scene = interplay::paperScene("scene1", cmd.seed);
   std::cout << "interplay demo: the paper's scene 1 on the built-in 4-way intersection (seed " << cmd.seed << ")\n"
@@ -159,6 +165,18 @@ int runDemo(const DemoCommand& cmd) {
   writeFileOnce(json_path, r.json, true);
   std::cout << "\nwrote " << json_path << "\n";
   plot(json_path, cmd.out);
+  // The replay page, from the recording as any user would make it: `interplay view --map
+  // builtin:intersection4 --tracks scene1_tracks.csv --every 0.2 --out scene1.html`.
+  interplay::writeInteractionCsv(sim, csv_path);
+  interplay::writeSidecarJson(sim, sidecar_path);
+  interplay::EvalOptions view_options;
+  view_options.filter = eo.filter;
+  view_options.models = {"interactive", "map-based", "ctrv"};
+  view_options.progress = interplay::cli::replayProgressBar();
+  interplay::cli::writeViewPage(std::make_shared<const interplay::Map>(map), "builtin:" + scene.map,
+                                interplay::cli::loadTracks(csv_path), view_options, 3.0, 0.2, page_path);
+  std::cout << "wrote " << csv_path << " (and its true routes, " << sidecar_path << ")\n";
+  interplay::cli::printWrittenPages({page_path});
   return 0;
 }
 
@@ -227,7 +245,8 @@ int main(int argc, char** argv) {
   DemoCommand demo_cmd;
   CLI::App* demo = app.add_subcommand(
       "demo", "Scene 1 of the paper end to end: V0's route probabilities for the interactive and map-based models, the\n"
-              "prediction errors of all models, the paper's claims, and plots. Needs nothing outside the repository.");
+              "prediction errors of all models, the paper's claims, plots, the scene's tracks and its replay page\n"
+              "(scene1.html, see `interplay view`). Needs nothing outside the repository.");
   demo->add_option("--out", demo_cmd.out, "Output folder (default out/demo, overwritten on every run)")
       ->each([&](const std::string&) { demo_cmd.out_given = true; });
   demo->add_option("--seed", demo_cmd.seed, "Scene and filter seed (default 1)");
@@ -236,6 +255,7 @@ int main(int argc, char** argv) {
   interplay::cli::EvalCommand eval_cmd;
   CLI::App* eval = interplay::cli::addEvalCommand(app, eval_cmd);
   const auto scale = interplay::cli::addScaleCommand(app);
+  const auto view = interplay::cli::addViewCommand(app);
 
   try {
     app.parse(argc, argv);
@@ -248,6 +268,7 @@ int main(int argc, char** argv) {
     if (*demo) return runDemo(demo_cmd);
     if (*eval) return interplay::cli::runEval(eval_cmd);
     if (const int rc = scale(); rc >= 0) return rc;
+    if (const int rc = view(); rc >= 0) return rc;
   } catch (const interplay::Error& e) {
     std::cerr << "interplay: " << e.what() << "\n";
     return 1;
