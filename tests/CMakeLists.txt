@@ -124,3 +124,14 @@ if(Python3_Interpreter_FOUND)
 else()
   message(STATUS "interplay: include-direction check not added (needs python3)")
 endif()
+
+# The page in a real headless Chromium (Debian's chromium, installed by tools/setup.sh), driven over
+# its DevTools protocol: the DOM against the track files, the controls, no console error, no
+# network request, a screenshot. Label `browser`: `ctest -L browser` runs it alone.
+if(Python3_Interpreter_FOUND)
+  add_test(NAME view.browser COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_view_browser.py
+                                     --interplay $<TARGET_FILE:interplay> --out ${CMAKE_CURRENT_BINARY_DIR}/view_browser)
+  set_tests_properties(view.browser PROPERTIES LABELS "browser" TIMEOUT 300)
+else()
+  message(STATUS "interplay: browser test of the view page not added (needs python3)")
+endif()

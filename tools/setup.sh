@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
 # Installs the Debian packages interplay needs to build, test and plot. Idempotent: packages that
 # are already installed are left alone, and apt-get is not called at all when nothing is missing.
+# chromium (with a font for its text) runs the browser test of `interplay view` headless; the test
+# drives it over the DevTools protocol from Python's standard library, so nothing comes from npm.
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libtbb-dev libbenchmark-dev libgtest-dev libgmock-dev
   libpugixml-dev libgeographiclib-dev nlohmann-json3-dev libcli11-dev librandom123-dev
   python3 python3-matplotlib python3-dev python3-numpy python3-pytest pybind11-dev
+  chromium fonts-liberation
 )
 missing=()
 for p in "${packages[@]}"; do
