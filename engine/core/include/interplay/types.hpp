@@ -8,6 +8,7 @@
 // with their maps at origin (0, 0)), headings in radians counter-clockwise from +x, speeds in m/s,
 // times in seconds on the caller's clock.
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -25,6 +26,43 @@ struct Measurement {
   AgentId id = 0;
   double x = 0.0, y = 0.0, theta = 0.0, v = 0.0;
   double length_m = 4.5, width_m = 1.8;
+};
+
+/// The influence of the action model whose bound decided an agent's acceleration (paper Table I):
+/// the tightest upper bound when the action is capped, the binding lower bound when it is raised.
+enum class Influence : std::uint8_t {
+  free = 0,          ///< nothing binds below the vehicle's comfortable acceleration a_d
+  vehicle_dynamics,  ///< the vehicle's own acceleration/braking limits
+  speed_limit,       ///< the speed limit (IDM free-road term) or a lower limit ahead
+  curvature,         ///< the curve speed of a point ahead on the route
+  stop_line,         ///< a stop line (stop sign, all-way stop, red light)
+  preceding,         ///< the agent ahead on the same lanes (IDM car following)
+  conflict_after,    ///< a conflict area where this agent passes after the other (it yields)
+  conflict_before,   ///< a conflict area where this agent passes before the other (it hurries)
+};
+inline constexpr std::size_t kInfluenceCount = 8;
+
+/// Lower-case name of an influence ("free", "vehicle_dynamics", ...).
+const char* toString(Influence influence);
+
+/// Why one action was taken: the binding influence, the mean acceleration taken (m/s^2), the
+/// binding bound's value, and, where the influence has one, the other agent and the arc length
+/// along the agent's route (m from its route start) of the point that bound (curve, stop line,
+/// conflict area entry).
+struct ActionExplanation {
+  Influence influence = Influence::free;
+  double accel_mps2 = 0.0;
+  double bound_mps2 = 0.0;
+  std::optional<AgentId> other{};
+  double at_route_s_m = std::nan("");  ///< NaN when the influence has no point
+};
+
+/// The share of the particles (probability mass) whose action an influence bound, with the mean
+/// acceleration those particles took.
+struct InfluenceShare {
+  Influence influence = Influence::free;
+  double share = 0.0;
+  double mean_accel_mps2 = 0.0;
 };
 
 /// One route hypothesis of an agent with its probability.
@@ -52,6 +90,9 @@ struct AgentIntention {
   std::vector<RouteBelief> routes;        ///< P(route), sums to 1 when on the map
   std::vector<ManeuverBelief> maneuvers;  ///< P(maneuver), sums to 1
   double mean_x = 0.0, mean_y = 0.0, mean_theta = 0.0, mean_v = 0.0;  ///< weighted mean state
+  /// What bound the filter's actions for this agent in the last update, by probability mass, most
+  /// binding first (empty for models without an action model).
+  std::vector<InfluenceShare> influences;
 };
 
 /// One joint combination (R, M) present in the particle set and its probability (eq. 1).
@@ -95,6 +136,13 @@ struct AgentMode {
   std::vector<LaneId> route;       ///< lanes of the mode's route (empty for map-free models)
   std::vector<PassingOrder> orders;///< the mode's passing orders (empty when none)
   bool left_map = false;           ///< the rollout ran past the end of its route (map-free there)
+  /// Per point (same length as points, or empty for models without an action model): why the
+  /// rollout took the action that led to it.
+  std::vector<ActionExplanation> explanation;
+  /// Longitudinal variant of the mode ("" when the model has none; "nominal", "slow", "fast",
+  /// "waits", "starts_later"): each route/maneuver mode is split into variants that together span
+  /// how fast the agent may go, each with its share of the mode's probability.
+  std::string variant;
 };
 
 /// All modes of one agent, most probable first. For the scene models a mode is one (route, passing
