@@ -36,29 +36,45 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
     b.range = {ap.accel_min_mps2, ap.accel_max_mps2};
     return b;
   }
+  b.has_route = true;
   const RouteProfile& r = tables.route(i, k);
   const double v = in.v[idx], s = in.route_s[idx];
   const double half = 0.5 * tables.length_m[i];
   const double front = s + half;
 
-  const double v_lim = speedLimitAt(r, s);
+  // The desired speed: the limit times the drivers' factor (1 in the paper).
+  const double factor = ap.desired_speed_factor;
+  const double v_lim = speedLimitAt(r, s) * factor;
   b.speed_limit = idmAcceleration(v, v_lim, kInf, 0.0, ap);
   for (std::size_t m = 0; m < r.limit_s.size(); ++m)
-    if (r.limit_s[m] > front && r.limit_v[m] < v_lim)
-      b.speed_limit = std::min(b.speed_limit, reachSpeedAtDistance(v, r.limit_v[m], r.limit_s[m] - front, ap));
+    if (r.limit_s[m] > front && r.limit_v[m] * factor < v_lim) {
+      const double ahead = reachSpeedAtDistance(v, r.limit_v[m] * factor, r.limit_s[m] - front, ap);
+      if (ahead < b.speed_limit) {
+        b.speed_limit = ahead;
+        b.speed_limit_ahead = true;
+        b.speed_limit_at = r.limit_s[m];
+      }
+    }
 
-  b.curvature = curvatureBound(r, v, s, ap);
+  b.curvature = curvatureBound(r, v, s, ap, &b.curvature_at);
   if (ap.curve_brake_max_mps2 > 0.0) b.curvature = std::max(b.curvature, -ap.curve_brake_max_mps2);
 
   // A stop line binds until the vehicle has come slowly to within stopped_distance of it (memoryless:
   // IDM towards a standing obstacle settles about d_d before it, inside that distance).
   for (double stop : r.stop_s) {
     const double d = stop - front;
-    if (d > ap.stopped_distance_m) b.stop = std::min(b.stop, idmAcceleration(v, v_lim, d, 0.0, ap));
+    if (d > ap.stopped_distance_m) {
+      const double bound = idmAcceleration(v, v_lim, d, 0.0, ap);
+      if (bound < b.stop) {
+        b.stop = bound;
+        b.stop_at = stop;
+      }
+    }
   }
 
   if (ap.interactions) {
     double lead_gap = kInf, lead_v = 0.0;
+    int lead_slot = -1;
     const ManeuverBits bits = in.maneuver[idx];
     // Only related agents (a conflict or a shared part with one of their hypotheses) can bound this
     // one; the lists come from the tables, ascending, so the result equals the scan over all agents.
@@ -83,6 +99,7 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
         if (gap < lead_gap) {
           lead_gap = gap;
           lead_v = vj;
+          lead_slot = static_cast<int>(j);
         }
       }
       for (std::uint32_t c = 0; c < slice.conflict_count; ++c) {
@@ -105,23 +122,48 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
         // Once the other has left, only an agent passing after it still keeps the time gap.
         if (d_exit_j <= 0.0 && (before || d_exit_j <= -vj * ap.conflict_time_gap_s)) continue;
         if (before) {
-          b.conflict_min = std::max(b.conflict_min, passBeforeBound(v, d_exit, vj, d_entry_j, ap));
+          const double bound = passBeforeBound(v, d_exit, vj, d_entry_j, ap);
+          if (bound > b.conflict_min) {
+            b.conflict_min = bound;
+            b.conflict_min_other = static_cast<int>(j);
+            b.conflict_min_at = ce.own_entry;
+          }
         } else {
           const double d_stop = std::min(ce.own_stop - front, d_entry);
-          b.conflict_max = std::min(b.conflict_max, passAfterBound(v, d_entry, d_stop, vj, d_exit_j, ap));
+          const double bound = passAfterBound(v, d_entry, d_stop, vj, d_exit_j, ap);
+          if (bound < b.conflict_max) {
+            b.conflict_max = bound;
+            b.conflict_max_other = static_cast<int>(j);
+            b.conflict_max_at = ce.own_entry;
+          }
         }
       }
     }
-    if (lead_gap < kInf) b.preceding = idmAcceleration(v, v_lim, lead_gap, lead_v, ap);
+    if (lead_gap < kInf) {
+      b.preceding = idmAcceleration(v, v_lim, lead_gap, lead_v, ap);
+      b.preceding_other = lead_slot;
+    }
   }
 
   b.range.max = std::min({b.vehicle_max, b.speed_limit, b.preceding, b.curvature, b.stop, b.conflict_max});
   b.range.min = std::max(ap.accel_min_mps2, b.conflict_min);
 
-  // Lane keeping: pure pursuit towards a point ahead on the route centreline.
+  // Lane keeping: pure pursuit towards a point ahead on the route centreline, shifted sideways by
+  // the agent's current lateral offset decayed over the look-ahead's time (lateral_offset_time_s;
+  // 0: the centreline itself, the paper).
   const double lookahead = std::max(ap.lookahead_min_m, v * ap.lookahead_time_s);
   double tx = 0.0, ty = 0.0;
-  profilePositionAt(r, s + lookahead, tx, ty);
+  if (ap.lateral_offset_time_s > 0.0) {
+    const ProfilePoint here = profilePointAt(r, s);
+    const double offset = -(in.x[idx] - here.x) * std::sin(here.heading) + (in.y[idx] - here.y) * std::cos(here.heading);
+    const double t_ahead = lookahead / std::max(v, 0.5);
+    const double kept = offset * std::exp(-t_ahead / ap.lateral_offset_time_s);
+    const ProfilePoint ahead = profilePointAt(r, s + lookahead);
+    tx = ahead.x - kept * std::sin(ahead.heading);
+    ty = ahead.y + kept * std::cos(ahead.heading);
+  } else {
+    profilePositionAt(r, s + lookahead, tx, ty);
+  }
   const double dx = tx - in.x[idx], dy = ty - in.y[idx];
   const double dist = std::sqrt(dx * dx + dy * dy);
   if (dist > 1e-6) {
@@ -132,6 +174,45 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
     b.lane_keeping_yaw_rate = std::clamp(v * curvature, -ap.yaw_rate_max_rps, ap.yaw_rate_max_rps);
   }
   return b;
+}
+
+namespace {
+/// How far below the free-road term a stop-line or car-following bound must be to be named.
+constexpr double kExplainMargin_mps2 = 0.05;
+}  // namespace
+
+Explanation explain(const ActionBounds& b, double accel, double offset) {
+  Explanation e;
+  e.accel = static_cast<float>(accel);
+  const auto set = [&](BoundKind kind, double bound, int other, double at) {
+    e.kind = kind;
+    e.bound = static_cast<float>(bound);
+    e.other = static_cast<std::int16_t>(other);
+    e.at_s = static_cast<float>(at);
+  };
+  const double hi = b.range.max, lo = b.range.min;
+  if (!b.has_route) {
+    set(BoundKind::free, hi, -1, kNaN);
+    return e;
+  }
+  // Raised to the lower bound: a passing-before order (or the vehicle's braking limit).
+  if (lo > hi - offset && lo <= hi) {
+    if (b.conflict_min == lo) set(BoundKind::conflict_before, lo, b.conflict_min_other, b.conflict_min_at);
+    else set(BoundKind::vehicle_dynamics, lo, -1, kNaN);
+    return e;
+  }
+  // The IDM laws towards a stop line and behind a leader contain the free-road term, so they are
+  // never above it: they are named only where they lower the bound noticeably below it (a leader
+  // 100 m ahead does not explain anything).
+  const bool below_free = hi < b.speed_limit - kExplainMargin_mps2;
+  if (b.stop == hi && below_free) set(BoundKind::stop_line, hi, -1, b.stop_at);
+  else if (b.conflict_max == hi) set(BoundKind::conflict_after, hi, b.conflict_max_other, b.conflict_max_at);
+  else if (b.preceding == hi && below_free) set(BoundKind::preceding, hi, b.preceding_other, kNaN);
+  else if (b.curvature == hi) set(BoundKind::curvature, hi, -1, b.curvature_at);
+  else if (b.speed_limit == hi || !below_free)
+    set(b.speed_limit_ahead || b.speed_limit < 0.0 ? BoundKind::speed_limit : BoundKind::free, hi, -1, b.speed_limit_at);
+  else set(b.vehicle_max == hi ? BoundKind::free : BoundKind::vehicle_dynamics, hi, -1, kNaN);
+  return e;
 }
 
 }  // namespace interplay::kernels

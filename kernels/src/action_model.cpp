@@ -147,13 +147,17 @@ double passBeforeBound(double v, double d_exit_m, double v_other, double d_entry
 }
 
 double meanAcceleration(const AccelRange& range, const ActionParams& p) {
+  return meanAccelerationWithOffset(range, p.sigma_accel_mps2, p);
+}
+
+double meanAccelerationWithOffset(const AccelRange& range, double offset, const ActionParams& p) {
   // A NaN bound is no bound (it must not turn the particle's action into NaN).
   const double hi = std::isnan(range.max) ? kInf : range.max;
   const double lo = std::isnan(range.min) ? -kInf : range.min;
   // max(a_max - sigma_a, a_min), then capped at a_max: for an empty range the upper bound (the
   // safety influences: leader, stop line, yielding) wins over the lower one (a passing order), and
   // the result stays continuous as a_min crosses a_max.
-  const double mu = std::min(std::max(hi - p.sigma_accel_mps2, lo), hi);
+  const double mu = std::min(std::max(hi - offset, lo), hi);
   return std::clamp(mu, p.accel_min_mps2, p.accel_max_mps2);
 }
 

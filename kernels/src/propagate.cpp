@@ -57,6 +57,7 @@ double profileProject(const RouteProfile& r, double x, double y, double s_lo, do
 void propagate(const ParticleStore& in, ParticleStore& out, const SceneTables& tables, const PropagateParams& p) {
   const std::size_t N = in.particles(), K = in.agents();
   const ActionParams& ap = p.action;
+  const double offset = ap.sampling_sigma_factor * ap.sigma_accel_mps2;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N, kGrain), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t n = range.begin(); n != range.end(); ++n) {
       for (std::size_t i = 0; i < K; ++i) {
@@ -72,11 +73,14 @@ void propagate(const ParticleStore& in, ParticleStore& out, const SceneTables& t
         const std::uint16_t k = in.route[idx];
         double a = 0.0, yaw = 0.0;
         if (k == ParticleStore::kNoRoute) {
+          out.influence[idx] = 0;
           a = rng.normal(0.0, ap.sigma_accel_mps2);
           yaw = rng.normal(in.yaw_rate[idx], ap.sigma_yaw_rate_rps);
         } else {
           const ActionBounds b = actionBounds(in, tables, p, i, n);
-          a = rng.normal(meanAcceleration(b.range, ap), ap.sigma_accel_mps2);
+          const double mean = meanAccelerationWithOffset(b.range, offset, ap);
+          out.influence[idx] = static_cast<std::uint8_t>(explain(b, mean, offset).kind);
+          a = rng.normal(mean, ap.sigma_accel_mps2);
           yaw = rng.normal(b.lane_keeping_yaw_rate, ap.sigma_yaw_rate_rps);
         }
         a = std::clamp(a, ap.accel_min_mps2, ap.accel_max_mps2);

@@ -265,6 +265,7 @@ void gatherParticles(const ParticleStore& src, std::span<const std::uint32_t> an
       copy(src.yaw_rate, dst.yaw_rate);
       copy(src.route, dst.route);
       copy(src.maneuver, dst.maneuver);
+      copy(src.influence, dst.influence);
     }
     for (std::size_t p = begin; p < end; ++p) dst.log_weight[p] = uniform_log_w;
   });

@@ -2,6 +2,7 @@
 
 #include "interplay/kernels/action_bounds.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -14,11 +15,21 @@ RolloutResult rollout(const ParticleStore& start, ParticleStore& scratch, const 
   out.steps = steps;
   out.states.resize(K * steps);
   out.left_route.assign(K, 0);
+  out.explanation.assign(K * steps, Explanation{});
   ParticleStore cur = start;  // one particle: a small copy
   const ActionParams& ap = params.action;
-  ActionParams mean_params = ap;
-  mean_params.sigma_accel_mps2 = ap.rollout_sigma_factor * ap.sigma_accel_mps2;
+  const double offset = ap.rollout_sigma_factor * ap.sigma_accel_mps2;
+  // The agents' action at the start, towards which nothing relaxes: it fades out.
+  std::vector<double> start_accel(K, 0.0), start_yaw(K, 0.0);
+  for (std::size_t i = 0; i < K; ++i) {
+    const double a0 = start.accel[start.at(i, 0)], w0 = start.yaw_rate[start.at(i, 0)];
+    start_accel[i] = std::isfinite(a0) ? std::clamp(a0, ap.accel_min_mps2, ap.accel_max_mps2) : 0.0;
+    start_yaw[i] = std::isfinite(w0) ? std::clamp(w0, -ap.yaw_rate_max_rps, ap.yaw_rate_max_rps) : 0.0;
+  }
   for (std::size_t k = 1; k <= steps; ++k) {
+    const double t = static_cast<double>(k - 1) * ap.dt_s;
+    const double keep_a = ap.rollout_accel_relax_s > 0.0 ? std::exp(-t / ap.rollout_accel_relax_s) : 0.0;
+    const double keep_w = ap.rollout_yaw_relax_s > 0.0 ? std::exp(-t / ap.rollout_yaw_relax_s) : 0.0;
     for (std::size_t i = 0; i < K; ++i) {
       const std::size_t q = cur.at(i, 0);
       cur.copyEntryTo(scratch, q, q);
@@ -34,8 +45,11 @@ RolloutResult rollout(const ParticleStore& start, ParticleStore& scratch, const 
         next = integrate({cur.x[q], cur.y[q], cur.theta[q], cur.v[q]}, 0.0, 0.0, ap.dt_s);
       } else {
         const ActionBounds b = actionBounds(cur, tables, params, i, 0);
-        a = meanAcceleration(b.range, mean_params);
-        yaw = b.lane_keeping_yaw_rate;
+        const double model_a = meanAccelerationWithOffset(b.range, offset, ap);
+        a = keep_a > 0.0 ? model_a + keep_a * (start_accel[i] - model_a) : model_a;
+        yaw = keep_w > 0.0 ? b.lane_keeping_yaw_rate + keep_w * (start_yaw[i] - b.lane_keeping_yaw_rate)
+                           : b.lane_keeping_yaw_rate;
+        out.explanation[i * steps + k - 1] = explain(b, a, offset);
         next = integrate({cur.x[q], cur.y[q], cur.theta[q], cur.v[q]}, a, yaw, ap.dt_s);
       }
       scratch.x[q] = next.x;

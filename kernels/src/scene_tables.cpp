@@ -1,6 +1,7 @@
 #include "interplay/kernels/scene_tables.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 // Derived lookup structures of the scene tables, built once per step (when the route sets change)
 // so that the propagate kernel does O(1)-ish work per particle and influence.
@@ -62,6 +63,26 @@ std::size_t profileSegmentAt(const RouteProfile& r, double s) {
   return i;
 }
 
+void refreshCurveSpeeds(RouteProfile& r, const ActionParams& params) {
+  r.curve_s.clear();
+  r.curve_v.clear();
+  const double v_top = r.limit_v_max * params.desired_speed_factor;
+  for (std::size_t m = 0; m < r.kappa_s.size(); ++m) {
+    const double v_rho = curvatureSpeed(r.kappa[m], params);
+    if (v_rho < v_top) {
+      r.curve_s.push_back(r.kappa_s[m]);
+      r.curve_v.push_back(v_rho);
+    }
+  }
+}
+
+void refreshCurves(SceneTables& t, const ActionParams& params) {
+  for (RouteProfile& r : t.routes) {
+    refreshCurveSpeeds(r, params);
+    finalizeProfile(r, params.idm_brake_mps2);
+  }
+}
+
 std::vector<std::uint8_t> relatedAgentsBruteForce(const SceneTables& t, std::size_t i, std::size_t k) {
   std::vector<std::uint8_t> out;
   for (std::size_t j = 0; j < t.agents; ++j) {
@@ -100,25 +121,31 @@ void finalizeSceneTables(SceneTables& t, const ActionParams& params) {
   t.related_begin[t.routes.size()] = static_cast<std::uint32_t>(t.related.size());
 }
 
-double curvatureBound(const RouteProfile& r, double v, double s, const ActionParams& ap) {
+double curvatureBound(const RouteProfile& r, double v, double s, const ActionParams& ap, double* at_s) {
   const std::size_t n = r.curve_s.size();
   std::size_t m = static_cast<std::size_t>(std::lower_bound(r.curve_s.begin(), r.curve_s.end(), s) - r.curve_s.begin());
   double bound = kInf;
+  std::size_t arg = n;
+  const auto consider = [&](std::size_t q) {
+    const double b = reachSpeedAtDistance(v, r.curve_v[q], r.curve_s[q] - s, ap);
+    if (b < bound) {
+      bound = b;
+      arg = q;
+    }
+  };
   const bool fast = r.curve_best.size() == n && n > 0 && r.curve_brake == ap.idm_brake_mps2;
   if (!fast) {
-    for (; m < n; ++m) bound = std::min(bound, reachSpeedAtDistance(v, r.curve_v[m], r.curve_s[m] - s, ap));
-    return bound;
+    for (; m < n; ++m) consider(m);
+  } else {
+    // Points within the first step take eq. 5's in-step branch, which depends on the speed: scan
+    // them. Every point beyond 0.5 dT (v + max v_m) is on the quadratic branch: its minimum is the
+    // suffix one.
+    const double speed = v > 0.0 ? v : 0.0;
+    const double window = 0.5 * ap.dt_s * (speed + r.curve_v_max);
+    for (; m < n && !(r.curve_s[m] - s > window); ++m) consider(m);
+    if (m < n) consider(r.curve_best[m]);
   }
-  // Points within the first step take eq. 5's in-step branch, which depends on the speed: scan them.
-  // Every point beyond 0.5 dT (v + max v_m) is on the quadratic branch: its minimum is the suffix one.
-  const double speed = v > 0.0 ? v : 0.0;
-  const double window = 0.5 * ap.dt_s * (speed + r.curve_v_max);
-  for (; m < n && !(r.curve_s[m] - s > window); ++m)
-    bound = std::min(bound, reachSpeedAtDistance(v, r.curve_v[m], r.curve_s[m] - s, ap));
-  if (m < n) {
-    const std::size_t b = r.curve_best[m];
-    bound = std::min(bound, reachSpeedAtDistance(v, r.curve_v[b], r.curve_s[b] - s, ap));
-  }
+  if (at_s != nullptr) *at_s = arg < n ? r.curve_s[arg] : std::nan("");
   return bound;
 }
 

@@ -68,13 +68,15 @@ double measurementLogLikelihood(double x, double y, double theta, double v, cons
 }
 
 void addMeasurementLogLikelihood(ParticleStore& store, std::span<const AgentMeasurement> z,
-                                 const MeasurementSigma& sigma) {
+                                 const MeasurementSigma& sigma, double power) {
   const std::size_t n = store.particles(), agents = store.agents();
   if (z.size() != agents)
     throw std::invalid_argument("addMeasurementLogLikelihood: " + std::to_string(z.size()) +
                                 " measurements for " + std::to_string(agents) + " agent slots");
   if (!validSigma(sigma.x) || !validSigma(sigma.y) || !validSigma(sigma.theta) || !validSigma(sigma.v))
     throw std::invalid_argument("addMeasurementLogLikelihood: measurement sigmas must be positive and finite");
+  if (!(power > 0.0 && power <= 1.0))
+    throw std::invalid_argument("addMeasurementLogLikelihood: power must be in (0, 1]");
   const Density d = makeDensity(sigma);
 
   const auto body = [&](std::size_t begin, std::size_t end) {
@@ -85,7 +87,7 @@ void addMeasurementLogLikelihood(ParticleStore& store, std::span<const AgentMeas
         const std::size_t i = store.at(k, p);
         sum += logDensity(store.x[i], store.y[i], store.theta[i], store.v[i], z[k], d);
       }
-      const double lw = store.log_weight[p] + sum;
+      const double lw = store.log_weight[p] + (power == 1.0 ? sum : power * sum);
       // -inf + (+inf) or a NaN weight coming in: the particle is impossible, never NaN.
       store.log_weight[p] = std::isnan(lw) ? kNegInf : lw;
     }

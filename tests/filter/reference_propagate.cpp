@@ -23,15 +23,16 @@ kernels::ActionBounds referenceBounds(const ParticleStore& in, const ReferenceSc
   const Map& map = *scene.map;
   const Route& r = scene.routes[i][in.route[idx]];
   const double v = in.v[idx], s = in.route_s[idx], half = 0.5 * scene.length_m[i];
-  const double v_lim = r.speedLimitAt(map, s);
+  // The desired speed is the limit scaled by the drivers' factor, everywhere the limit is used.
+  const double v_lim = r.speedLimitAt(map, s) * ap.desired_speed_factor;
   b.speed_limit = idmAcceleration(v, v_lim, kInf, 0.0, ap);
   for (std::size_t k = 0; k < r.lanes.size(); ++k) {
-    const double lim = map.lane(r.lanes[k]).speed_limit_mps;
+    const double lim = map.lane(r.lanes[k]).speed_limit_mps * ap.desired_speed_factor;
     if (r.lane_start_s_m[k] > s + half && lim < v_lim)
       b.speed_limit = std::min(b.speed_limit, reachSpeedAtDistance(v, lim, r.lane_start_s_m[k] - s - half, ap));
   }
   double v_max = 0.0;
-  for (LaneIndex l : r.lanes) v_max = std::max(v_max, map.lane(l).speed_limit_mps);
+  for (LaneIndex l : r.lanes) v_max = std::max(v_max, map.lane(l).speed_limit_mps * ap.desired_speed_factor);
   for (double x = 0.0; x <= r.length(); x += 1.0) {
     if (x < s) continue;
     const double lo = std::max(0.0, x - 0.5 * ap.curvature_window_m), hi = std::min(r.length(), x + 0.5 * ap.curvature_window_m);
@@ -87,7 +88,17 @@ kernels::ActionBounds referenceBounds(const ParticleStore& in, const ReferenceSc
   b.range.max = std::min({b.vehicle_max, b.speed_limit, b.preceding, b.curvature, b.stop, b.conflict_max});
   b.range.min = std::max(ap.accel_min_mps2, b.conflict_min);
   const double lookahead = std::max(ap.lookahead_min_m, v * ap.lookahead_time_s);
-  const Vec2 target = r.path.pointAt(s + lookahead);
+  Vec2 target = r.path.pointAt(s + lookahead);
+  if (ap.lateral_offset_time_s > 0.0) {
+    // The signed offset from the centreline (left positive), decayed over the look-ahead's time,
+    // shifts the target along the centreline's left normal there.
+    const Vec2 here = r.path.pointAt(s);
+    const double h = r.path.headingAt(s), h_ahead = r.path.headingAt(s + lookahead);
+    const Vec2 rel = Vec2(in.x[idx], in.y[idx]) - here;
+    const double offset = -rel.x() * std::sin(h) + rel.y() * std::cos(h);
+    const double kept = offset * std::exp(-(lookahead / std::max(v, 0.5)) / ap.lateral_offset_time_s);
+    target += kept * Vec2(-std::sin(h_ahead), std::cos(h_ahead));
+  }
   const Vec2 to = target - Vec2(in.x[idx], in.y[idx]);
   if (to.norm() > 1e-6) {
     const double alpha = wrapAngle(std::atan2(to.y(), to.x()) - in.theta[idx]);
@@ -115,7 +126,9 @@ void referencePropagate(const ParticleStore& in, ParticleStore& out, const Refer
         yaw = rng.normal(in.yaw_rate[idx], ap.sigma_yaw_rate_rps);
       } else {
         const ActionBounds b = referenceBounds(in, scene, p, i, n);
-        a = rng.normal(meanAcceleration(b.range, ap), ap.sigma_accel_mps2);
+        ActionParams sampling = ap;
+        sampling.sigma_accel_mps2 = ap.sampling_sigma_factor * ap.sigma_accel_mps2;
+        a = rng.normal(meanAcceleration(b.range, sampling), ap.sigma_accel_mps2);
         yaw = rng.normal(b.lane_keeping_yaw_rate, ap.sigma_yaw_rate_rps);
       }
       a = std::clamp(a, ap.accel_min_mps2, ap.accel_max_mps2);

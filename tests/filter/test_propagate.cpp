@@ -6,6 +6,7 @@
 #include "interplay/kernels/action_bounds.hpp"
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/kernels/random.hpp"
+#include "interplay/kernels/rollout.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/routing/lane_matching.hpp"
 #include "interplay/routing/route_search.hpp"
@@ -14,6 +15,8 @@
 #include <gtest/gtest.h>
 #include <oneapi/tbb/task_arena.h>
 
+#include <array>
+#include <cmath>
 #include <cstring>
 #include <numbers>
 
@@ -130,6 +133,107 @@ TEST(Propagate, TransitionAgreesWithTheScalarReference) {
   EXPECT_EQ(fast.log_weight, slow.log_weight);
 }
 
+TEST(Propagate, FittedOptionsAgreeWithTheScalarReference) {
+  // The options real drivers need (desired speed relative to the limit, a kept lateral offset, a
+  // sampling mean closer to the upper bound): the kernel and the reference agree on the bounds and
+  // the transition, and each option changes something.
+  Scene sc(128);
+  sc.params.action.desired_speed_factor = 1.4;
+  sc.params.action.lateral_offset_time_s = 2.0;
+  sc.params.action.sampling_sigma_factor = 0.3;
+  sc.params.action.lat_accel_max_mps2 = 3.0;
+  refreshCurves(sc.tables, sc.params.action);
+  Scene plain(128);
+  std::size_t changed_limit = 0, changed_yaw = 0;
+  for (std::size_t n = 0; n < 128; ++n)
+    for (std::size_t i = 0; i < 3; ++i) {
+      const ActionBounds fast = actionBounds(sc.store, sc.tables, sc.params, i, n);
+      expectBoundsEqual(fast, test::referenceBounds(sc.store, sc.ref, sc.params, i, n), "particle " + std::to_string(n));
+      const ActionBounds base = actionBounds(plain.store, plain.tables, plain.params, i, n);
+      changed_limit += fast.speed_limit != base.speed_limit;
+      changed_yaw += std::abs(fast.lane_keeping_yaw_rate - base.lane_keeping_yaw_rate) > 1e-6;
+    }
+  EXPECT_GT(changed_limit, 100u);
+  EXPECT_GT(changed_yaw, 100u);
+  ParticleStore fast(3, 128), slow(3, 128);
+  propagate(sc.store, fast, sc.tables, sc.params);
+  test::referencePropagate(sc.store, slow, sc.ref, sc.params);
+  for (std::size_t q = 0; q < 3 * 128; ++q) {
+    EXPECT_NEAR(fast.x[q], slow.x[q], 1e-9) << q;
+    EXPECT_NEAR(fast.accel[q], slow.accel[q], 1e-12) << q;
+    EXPECT_NEAR(fast.yaw_rate[q], slow.yaw_rate[q], 1e-12) << q;
+  }
+}
+
+TEST(Propagate, LateralOffsetDecaysInsteadOfSnappingToTheCentreline) {
+  // One vehicle 1.5 m left of a straight lane's centreline, heading along it: without the option
+  // lane keeping steers back within one look-ahead; with it the yaw rate towards the centreline is
+  // smaller, and the longer the time constant the smaller.
+  const Map map = loadBuiltinMap("intersection4");
+  const auto matches = matchLanes(map, {-30.0, -1.75 + 1.0}, 0.0);
+  std::vector<Route> routes = searchRoutes(map, matches).routes;
+  ASSERT_FALSE(routes.empty());
+  std::vector<detail::SlotRoutes> slots{{true, 4.5, &routes}};
+  PropagateParams p;
+  const SceneTables tables = detail::buildSceneTables(map, slots, p.action);
+  ParticleStore st(1, 1);
+  st.x[0] = -30.0;
+  st.y[0] = -1.75 + 1.0;
+  st.theta[0] = 0.0;
+  st.v[0] = 8.0;
+  st.route[0] = 0;
+  st.route_s[0] = routes[0].path.project({st.x[0], st.y[0]}).s_m;
+  std::vector<double> yaw;
+  for (double tau : {0.0, 1.0, 4.0}) {
+    p.action.lateral_offset_time_s = tau;
+    yaw.push_back(actionBounds(st, tables, p, 0, 0).lane_keeping_yaw_rate);
+  }
+  EXPECT_LT(yaw[0], -0.05);  // right, back towards the centreline
+  EXPECT_LT(yaw[0], yaw[1]);
+  EXPECT_LT(yaw[1], yaw[2]);
+  EXPECT_LE(yaw[2], 0.0);
+}
+
+TEST(Propagate, ExplanationNamesTheBindingInfluence) {
+  Scene sc(128);
+  std::array<std::size_t, kBoundKinds> seen{};
+  for (std::size_t n = 0; n < 128; ++n)
+    for (std::size_t i = 0; i < 3; ++i) {
+      const ActionBounds b = actionBounds(sc.store, sc.tables, sc.params, i, n);
+      const double offset = sc.params.action.sigma_accel_mps2;
+      const double a = meanAccelerationWithOffset(b.range, offset, sc.params.action);
+      const Explanation e = explain(b, a, offset);
+      ++seen[static_cast<std::size_t>(e.kind)];
+      // The bound named is the one the range came from.
+      if (e.kind == BoundKind::conflict_before) {
+        EXPECT_EQ(static_cast<double>(e.bound), static_cast<double>(static_cast<float>(b.range.min)));
+        EXPECT_GE(e.other, 0);
+        EXPECT_FALSE(std::isnan(e.at_s));
+      } else if (e.kind != BoundKind::vehicle_dynamics) {
+        EXPECT_EQ(static_cast<double>(e.bound), static_cast<double>(static_cast<float>(b.range.max)));
+      }
+      if (e.kind == BoundKind::conflict_after) {
+        EXPECT_EQ(b.conflict_max, b.range.max);
+        EXPECT_GE(e.other, 0);
+        EXPECT_NE(static_cast<std::size_t>(e.other), i);
+      }
+      if (e.kind == BoundKind::curvature) {
+        EXPECT_GE(static_cast<double>(e.at_s), sc.store.route_s[sc.store.at(i, n)] - 1e-6);
+      }
+    }
+  EXPECT_GT(seen[static_cast<std::size_t>(BoundKind::conflict_after)] + seen[static_cast<std::size_t>(BoundKind::conflict_before)], 0u);
+  // The propagate kernel stores the same influence per entry.
+  ParticleStore out(3, 128);
+  propagate(sc.store, out, sc.tables, sc.params);
+  for (std::size_t n = 0; n < 128; ++n)
+    for (std::size_t i = 0; i < 3; ++i) {
+      const ActionBounds b = actionBounds(sc.store, sc.tables, sc.params, i, n);
+      const double offset = sc.params.action.sigma_accel_mps2;
+      const Explanation e = explain(b, meanAccelerationWithOffset(b.range, offset, sc.params.action), offset);
+      EXPECT_EQ(out.influence[out.at(i, n)], static_cast<std::uint8_t>(e.kind));
+    }
+}
+
 TEST(Propagate, BitIdenticalForOneAndTwoThreads) {
   Scene sc(1000);
   ParticleStore one(3, 1000), two(3, 1000);
@@ -206,5 +310,36 @@ TEST(Propagate, OffMapAgentsMoveWithoutRoutes) {
     EXPECT_EQ(out.route[q], ParticleStore::kNoRoute);
     EXPECT_NEAR(out.x[q], ref.x[q], 1e-9);
     EXPECT_TRUE(std::isfinite(out.x[q]) && std::isfinite(out.v[q]));
+  }
+}
+
+TEST(Rollout, StartsWithTheMeasuredActionAndRelaxesToTheModel) {
+  // Kinematic continuity: with relaxation the first step takes the start's acceleration and yaw
+  // rate exactly, later steps approach the model's action; without it the model acts from step 1.
+  Scene sc(1);
+  ParticleStore start(3, 1), scratch(3, 1);
+  sc.store.copyParticleTo(start, 0, 0);
+  for (std::size_t i = 0; i < 3; ++i) {
+    start.accel[start.at(i, 0)] = 1.5;
+    start.yaw_rate[start.at(i, 0)] = 0.02;
+  }
+  PropagateParams p = sc.params;
+  p.action.rollout_accel_relax_s = 1.0;
+  p.action.rollout_yaw_relax_s = 0.5;
+  const RolloutResult relaxed = rollout(start, scratch, sc.tables, p, 25);
+  const RolloutResult model = rollout(start, scratch, sc.tables, sc.params, 25);
+  ASSERT_EQ(relaxed.explanation.size(), 3u * 25u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const double v0 = start.v[start.at(i, 0)];
+    EXPECT_NEAR(relaxed.states[i * 25].v, v0 + 1.5 * p.action.dt_s, 1e-9) << i;
+    EXPECT_NEAR(relaxed.explanation[i * 25].accel, 1.5, 1e-6) << i;
+    EXPECT_NE(model.states[i * 25].v, relaxed.states[i * 25].v) << i;
+    // After 5 s (5 time constants) the blend weight is below 1 %: the accelerations agree closely
+    // with the model's action from the relaxed state (checked through the explanation's bound).
+    const Explanation& late = relaxed.explanation[i * 25 + 24];
+    if (late.kind != BoundKind::conflict_before && late.kind != BoundKind::vehicle_dynamics) {
+      EXPECT_NEAR(late.accel, std::clamp(static_cast<double>(late.bound) - p.action.rollout_sigma_factor * p.action.sigma_accel_mps2,
+                                         p.action.accel_min_mps2, p.action.accel_max_mps2), 0.1) << i;
+    }
   }
 }

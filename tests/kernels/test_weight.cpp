@@ -3,6 +3,7 @@
 // across thread counts.
 
 #include "interplay/kernels/random.hpp"
+#include "interplay/kernels/resample.hpp"
 #include "interplay/kernels/weight.hpp"
 
 #include <gtest/gtest.h>
@@ -167,4 +168,26 @@ TEST(Weight, RejectsMismatchedMeasurementsAndBadSigmas) {
                std::invalid_argument);
   EXPECT_THROW(addMeasurementLogLikelihood(s, std::vector<AgentMeasurement>(2), MeasurementSigma{1.0, 1.0, kNaN, 1.0}),
                std::invalid_argument);
+}
+
+TEST(Weight, TemperedLikelihoodAddsThePowerTimesTheLogLikelihood) {
+  const MeasurementSigma sigma{0.5, 0.5, 0.1, 0.5};
+  const std::vector<AgentMeasurement> z = threeMeasurements();
+  const ParticleStore base = randomStore(3, 300, 21);
+  ParticleStore full = base, tempered = base, one = base;
+  addMeasurementLogLikelihood(full, z, sigma);
+  addMeasurementLogLikelihood(tempered, z, sigma, 0.25);
+  addMeasurementLogLikelihood(one, z, sigma, 1.0);
+  EXPECT_TRUE(sameBits(std::vector<double>(full.log_weight.begin(), full.log_weight.end()),
+                       std::vector<double>(one.log_weight.begin(), one.log_weight.end())));
+  for (std::size_t p = 0; p < 300; ++p)
+    EXPECT_NEAR(tempered.log_weight[p] - base.log_weight[p], 0.25 * (full.log_weight[p] - base.log_weight[p]),
+                1e-9 * std::abs(full.log_weight[p]) + 1e-12)
+        << p;
+  // Tempering flattens: the effective sample size grows.
+  std::vector<double> wf(full.log_weight.begin(), full.log_weight.end()), wt(tempered.log_weight.begin(), tempered.log_weight.end());
+  normalizeLogWeights(wf);
+  normalizeLogWeights(wt);
+  EXPECT_GT(effectiveSampleSize(wt), effectiveSampleSize(wf));
+  for (double bad : {0.0, -0.5, 1.5, std::nan("")}) EXPECT_THROW(addMeasurementLogLikelihood(full, z, sigma, bad), std::invalid_argument);
 }

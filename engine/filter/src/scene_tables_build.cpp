@@ -39,13 +39,11 @@ kernels::RouteProfile makeRouteProfile(const Map& map, const Route& route, const
     const double h1 = route.path.headingAt(std::min(route.length(), x + half));
     const double span = std::min(route.length(), x + half) - std::max(0.0, x - half);
     if (span <= 0.0) continue;
-    const double kappa = std::abs(wrapAngle(h1 - h0)) / span;
-    const double v_rho = kernels::curvatureSpeed(kappa, params);
-    if (v_rho < v_max) {
-      p.curve_s.push_back(x);
-      p.curve_v.push_back(v_rho);
-    }
+    p.kappa_s.push_back(x);
+    p.kappa.push_back(std::abs(wrapAngle(h1 - h0)) / span);
   }
+  p.limit_v_max = v_max;
+  kernels::refreshCurveSpeeds(p, params);
   for (const RouteStop& st : route.stops)
     if (st.must_stop) p.stop_s.push_back(st.s_m);
   return p;

@@ -28,16 +28,33 @@ struct ActionParams {
   double accel_max_mps2 = 4.0;         ///< a_vd^max (not in the paper)
   double conflict_time_gap_s = 1.0;    ///< minimum time gap kept at a conflict area (not in the paper)
   double sigma_accel_mps2 = 1.5;       ///< sigma_a
+  /// The filter samples actions around a_max - sampling_sigma_factor * sigma_a (raised to a_min):
+  /// 1 is the paper. A fitted value below 1 says that drivers stay closer to the upper bound than
+  /// one sigma (not in the paper).
+  double sampling_sigma_factor = 1.0;
+  /// The desired speed is desired_speed_factor * the speed limit (the IDM's v_lim; 1 = the paper).
+  /// Real drivers drive below or above the posted limit; the fit estimates the factor.
+  double desired_speed_factor = 1.0;
   double sigma_yaw_rate_rps = 0.05;    ///< sigma_thetadot
   double lookahead_min_m = 3.0;        ///< pure-pursuit look-ahead at standstill
   double lookahead_time_s = 1.0;       ///< look-ahead grows with speed: L = max(min, v * time)
   double yaw_rate_max_rps = 1.5;       ///< |thetadot| limit of the lane-keeping law
+  /// Lane keeping aims at the centreline point ahead shifted by the agent's current lateral offset
+  /// times exp(-T_L / lateral_offset_time_s), T_L = the look-ahead's time: the offset decays with
+  /// this time constant instead of being pulled onto the centreline within one look-ahead. 0: the
+  /// paper (aim at the centreline). Drivers keep their place in wide lanes.
+  double lateral_offset_time_s = 0.0;
   double stopped_speed_mps = 0.5;      ///< below this near a stop line the stop is served
   double stopped_distance_m = 3.0;     ///< "near" a stop line
   /// Rollouts take a_max - rollout_sigma_factor * sigma_a (raised to a_min) as the mean action.
   /// 0 (default): the upper bound itself, deterministic IDM-like driving. 1 would be the filter's
   /// sampling mean, which with the paper's a_d = 0.7 < sigma_a = 1.5 brakes on every free road.
   double rollout_sigma_factor = 0.0;
+  /// Kinematic continuity of the rollouts: the acceleration and yaw rate of step k blend from the
+  /// rollout's start action (the measured one) to the model's, weight exp(-t / tau) with t the time
+  /// since the start. 0 = the model's action from the first step (the paper).
+  double rollout_accel_relax_s = 0.0;
+  double rollout_yaw_relax_s = 0.0;
   bool interactions = true;            ///< false: the map-based model (no preceding/conflict bounds)
 };
 
@@ -78,6 +95,10 @@ double passBeforeBound(double v, double d_exit_m, double v_other, double d_entry
 /// below it; when the range is empty (a_min > a_max) the upper bound wins (safety before the
 /// maneuver). Clamped to the vehicle-dynamics range.
 double meanAcceleration(const AccelRange& range, const ActionParams& p);
+
+/// Mean acceleration with an explicit offset below the upper bound: max(a_max - offset, a_min)
+/// capped at a_max and clamped to the vehicle range (meanAcceleration with offset = sigma_a).
+double meanAccelerationWithOffset(const AccelRange& range, double offset, const ActionParams& p);
 
 /// Kinematic state.
 struct Kinematics {

@@ -58,6 +58,8 @@ class ParticleStore {
   AlignedVector<std::uint16_t> route;
   /// Maneuver: passing order against every other agent slot.
   AlignedVector<ManeuverBits> maneuver;
+  /// Which influence bound the last sampled action's mean (a kernels::BoundKind value).
+  AlignedVector<std::uint8_t> influence;
   /// Log-weight per particle (size N).
   AlignedVector<double> log_weight;
 
@@ -85,6 +87,7 @@ inline void ParticleStore::resize(std::size_t agents, std::size_t particles) {
   for (auto* f : {&x, &y, &theta, &v, &route_s, &accel, &yaw_rate}) f->assign(n, 0.0);
   route.assign(n, kNoRoute);
   maneuver.assign(n, 0);
+  influence.assign(n, 0);
   log_weight.assign(particles, 0.0);
 }
 
@@ -98,6 +101,7 @@ inline void ParticleStore::copyEntryTo(ParticleStore& dst, std::size_t a, std::s
   dst.yaw_rate[b] = yaw_rate[a];
   dst.route[b] = route[a];
   dst.maneuver[b] = maneuver[a];
+  dst.influence[b] = influence[a];
 }
 
 inline void ParticleStore::copyParticleTo(ParticleStore& dst, std::size_t from, std::size_t to) const {
@@ -106,7 +110,8 @@ inline void ParticleStore::copyParticleTo(ParticleStore& dst, std::size_t from, 
 }
 
 inline std::size_t ParticleStore::bytesPerParticle() const {
-  return agents_ * (7 * sizeof(double) + sizeof(std::uint16_t) + sizeof(ManeuverBits)) + sizeof(double);
+  return agents_ * (7 * sizeof(double) + sizeof(std::uint16_t) + sizeof(ManeuverBits) + sizeof(std::uint8_t)) +
+         sizeof(double);
 }
 
 }  // namespace interplay::kernels

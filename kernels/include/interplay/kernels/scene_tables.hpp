@@ -19,6 +19,10 @@ struct RouteProfile {
   std::vector<double> curve_s, curve_v;  ///< points where the curvature limits speed: v_rho at s
   std::vector<double> limit_s, limit_v;  ///< speed limit limit_v[k] from limit_s[k] on (limit_s[0] = -inf)
   std::vector<double> stop_s;            ///< lines with a mandatory stop (stop sign, all-way stop)
+  /// The route's unsigned curvature sampled along it (1/m at kappa_s), from which refreshCurveSpeeds
+  /// derives curve_s/curve_v for the current a_lat and desired speed, and the largest speed limit.
+  std::vector<double> kappa_s, kappa;
+  double limit_v_max = 0.0;
   double length = 0.0;
 
   // Precomputed by finalizeSceneTables, so that the foresighted curvature bound costs O(log) per
@@ -85,6 +89,14 @@ struct SceneTables {
   }
 };
 
+/// Rebuilds curve_s/curve_v from the sampled curvature: every point whose curve speed
+/// sqrt(a_lat / kappa) is below the largest desired speed (desired_speed_factor * limit_v_max).
+void refreshCurveSpeeds(RouteProfile& r, const ActionParams& params);
+
+/// refreshCurveSpeeds for every profile, then the curvature suffix minima (after a change of a_lat,
+/// the desired speed factor or b_d; the related-agents lists are kept).
+void refreshCurves(SceneTables& tables, const ActionParams& params);
+
 /// Builds the derived lookup structures: the related-agents lists and the curvature suffix minima of
 /// every route profile (for the given b_d). Call after the routes, pairs, conflicts and follows.
 void finalizeSceneTables(SceneTables& tables, const ActionParams& params);
@@ -94,8 +106,9 @@ void finalizeSceneTables(SceneTables& tables, const ActionParams& params);
 std::vector<std::uint8_t> relatedAgentsBruteForce(const SceneTables& tables, std::size_t i, std::size_t k);
 
 /// The foresighted curvature bound (eq. 5 minimised over every curvature point at or ahead of s).
-/// Uses the precomputed suffix minima when present and valid for `params`, else scans.
-double curvatureBound(const RouteProfile& r, double v, double s, const ActionParams& params);
+/// Uses the precomputed suffix minima when present and valid for `params`, else scans. `at_s`, when
+/// given, receives the arc length of the binding point (NaN when no point bounds).
+double curvatureBound(const RouteProfile& r, double v, double s, const ActionParams& params, double* at_s = nullptr);
 
 /// Point at arc length s on a route profile (clamped; linear extrapolation is not done).
 struct ProfilePoint {

@@ -28,7 +28,9 @@ double measurementLogLikelihood(double x, double y, double theta, double v, cons
 /// over agents in slot order, so the result does not depend on the thread count. A particle whose
 /// state is not finite gets -inf (log weights never become NaN). Throws std::invalid_argument when
 /// z.size() != store.agents() or a sigma is not positive and finite.
+/// `power` in (0, 1] tempers the likelihood (adds power * log-likelihood): a misspecified action
+/// model makes the full likelihood of a whole scene too sharp for the particle set (1: the paper).
 void addMeasurementLogLikelihood(ParticleStore& store, std::span<const AgentMeasurement> z,
-                                 const MeasurementSigma& sigma);
+                                 const MeasurementSigma& sigma, double power = 1.0);
 
 }  // namespace interplay::kernels
