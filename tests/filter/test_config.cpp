@@ -47,6 +47,9 @@ void expectSame(const FilterConfig& a, const FilterConfig& b) {
   EXPECT_EQ(a.lane_match_margin_m, b.lane_match_margin_m);
   EXPECT_EQ(a.seed, b.seed);
   EXPECT_EQ(a.threads, b.threads);
+  EXPECT_EQ(a.likelihood_power, b.likelihood_power);
+  EXPECT_EQ(a.standing_start_rate_per_s, b.standing_start_rate_per_s);
+  EXPECT_EQ(a.mode_speed_spread_mps2, b.mode_speed_spread_mps2);
   const kernels::ActionParams &x = a.action, &y = b.action;
   EXPECT_EQ(x.dt_s, y.dt_s);
   EXPECT_EQ(x.idm_min_gap_m, y.idm_min_gap_m);
@@ -68,6 +71,12 @@ void expectSame(const FilterConfig& a, const FilterConfig& b) {
   EXPECT_EQ(x.curvature_window_m, y.curvature_window_m);
   EXPECT_EQ(x.curve_brake_max_mps2, y.curve_brake_max_mps2);
   EXPECT_EQ(x.interactions, y.interactions);
+  EXPECT_EQ(x.rollout_sigma_factor, y.rollout_sigma_factor);
+  EXPECT_EQ(x.sampling_sigma_factor, y.sampling_sigma_factor);
+  EXPECT_EQ(x.desired_speed_factor, y.desired_speed_factor);
+  EXPECT_EQ(x.lateral_offset_time_s, y.lateral_offset_time_s);
+  EXPECT_EQ(x.rollout_accel_relax_s, y.rollout_accel_relax_s);
+  EXPECT_EQ(x.rollout_yaw_relax_s, y.rollout_yaw_relax_s);
   for (const auto& [s, t] :
        {std::pair{a.process_noise, b.process_noise}, std::pair{a.measurement_noise, b.measurement_noise},
         std::pair{a.initial_noise, b.initial_noise}}) {
@@ -92,6 +101,9 @@ FilterConfig everythingChanged() {
   c.lane_match_margin_m = 0.25;
   c.seed = std::numeric_limits<std::uint64_t>::max();
   c.threads = 7;
+  c.likelihood_power = 0.125;
+  c.standing_start_rate_per_s = 0.3;
+  c.mode_speed_spread_mps2 = 0.45;
   kernels::ActionParams& a = c.action;
   a.dt_s = 0.1;
   a.idm_min_gap_m = 2.5;
@@ -113,6 +125,12 @@ FilterConfig everythingChanged() {
   a.curvature_window_m = 7.0;
   a.curve_brake_max_mps2 = 2.5;
   a.interactions = true;
+  a.rollout_sigma_factor = 0.25;
+  a.sampling_sigma_factor = 0.4;
+  a.desired_speed_factor = 1.3;
+  a.lateral_offset_time_s = 0.8;
+  a.rollout_accel_relax_s = 1.5;
+  a.rollout_yaw_relax_s = 0.7;
   c.process_noise = {0.4, 0.45, 0.06, 1.4};
   c.measurement_noise = {1.0, 1.5, 0.2, 2.0};
   c.initial_noise = {0.9, 0.8, 0.04, 1e-3};
@@ -255,8 +273,8 @@ TEST(Config, RoundTripOfAModifiedConfiguration) {
 
 TEST(Config, ToJsonWritesEveryKey) {
   const nlohmann::json j = nlohmann::json::parse(toJson(FilterConfig{}));
-  EXPECT_EQ(j.size(), 1u + 11u + 1u + 3u);  // preset, 11 scalars, action, 3 sigma groups
-  EXPECT_EQ(j.at("action").size(), 21u);
+  EXPECT_EQ(j.size(), 1u + 14u + 1u + 3u);  // preset, 14 scalars, action, 3 sigma groups
+  EXPECT_EQ(j.at("action").size(), 26u);
   for (const char* group : {"process_noise", "measurement_noise", "initial_noise"}) {
     EXPECT_EQ(j.at(group).size(), 4u) << group;
     for (const char* key : {"x_m", "y_m", "theta_rad", "v_mps"}) EXPECT_TRUE(j.at(group).contains(key));
@@ -341,6 +359,15 @@ TEST(Config, OutOfRangeValuesAreErrors) {
            Case{R"({"agent_timeout_s": -1})", "my.json: /agent_timeout_s: must be finite and > 0"},
            Case{R"({"threads": 257})", "my.json: /threads: must be at most 256"},
            Case{R"({"lane_match_heading_rad": 4})", "my.json: /lane_match_heading_rad: must be in (0, pi]"},
+           Case{R"({"likelihood_power": 0})", "my.json: /likelihood_power: must be in (0, 1]"},
+           Case{R"({"likelihood_power": 1.5})", "my.json: /likelihood_power: must be in (0, 1]"},
+           Case{R"({"standing_start_rate_per_s": -0.1})", "my.json: /standing_start_rate_per_s: must be finite and >= 0"},
+           Case{R"({"mode_speed_spread_mps2": -1})", "my.json: /mode_speed_spread_mps2: must be finite and >= 0"},
+           Case{R"({"action": {"desired_speed_factor": 0}})", "my.json: /action/desired_speed_factor: must be finite and > 0"},
+           Case{R"({"action": {"sampling_sigma_factor": -1}})", "my.json: /action/sampling_sigma_factor: must be finite and >= 0"},
+           Case{R"({"action": {"lateral_offset_time_s": -1}})", "my.json: /action/lateral_offset_time_s: must be finite and >= 0"},
+           Case{R"({"action": {"rollout_accel_relax_s": -1}})", "my.json: /action/rollout_accel_relax_s: must be finite and >= 0"},
+           Case{R"({"action": {"rollout_yaw_relax_s": -1}})", "my.json: /action/rollout_yaw_relax_s: must be finite and >= 0"},
        }) {
     EXPECT_THAT(parseError(c.json), HasSubstr(c.message)) << c.json;
   }

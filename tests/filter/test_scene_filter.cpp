@@ -327,3 +327,55 @@ TEST(SceneFilter, RejectsInvalidConfiguration) {
   EXPECT_THROW(SceneFilter(map, neg), InputError);
   EXPECT_THROW(SceneFilter(nullptr, preset("paper")), InputError);
 }
+
+TEST(SceneFilter, InfluencesExplainTheFiltersActionsAndTemperingKeepsMoreParticles) {
+  // The left-turn scene at 4.6 s: V0 approaches the junction where it must yield to V1. The
+  // influence shares of every agent sum to one and V0's actions are bound by something other than
+  // free driving; a tempered likelihood keeps a larger effective sample size than the full one.
+  const auto map = intersection();
+  FilterConfig full = precise();
+  full.measurement_noise = {0.2, 0.2, 0.05, 0.2};
+  FilterConfig tempered = full;
+  tempered.likelihood_power = 0.1;
+  SceneFilter a(map, full), b(map, tempered);
+  double ess_full = 0.0, ess_tempered = 0.0;
+  int steps = 0;
+  const auto script = leftTurnScene(*map);
+  for (int k = 0; 0.2 * k <= 4.6 + 1e-9; ++k) {
+    const auto ms = test::measure(script, 0.2 * k);
+    a.update(0.2 * k, ms);
+    b.update(0.2 * k, ms);
+    if (k >= 5) {
+      ess_full += a.diagnostics().ess;
+      ess_tempered += b.diagnostics().ess;
+      ++steps;
+    }
+  }
+  EXPECT_GT(ess_tempered, 1.5 * ess_full) << "mean ESS " << ess_tempered / steps << " vs " << ess_full / steps;
+  const auto it = a.intentions();
+  ASSERT_EQ(it.size(), 2u);
+  for (const AgentIntention& agent : it) {
+    double share = 0.0;
+    ASSERT_FALSE(agent.influences.empty());
+    for (std::size_t k = 0; k < agent.influences.size(); ++k) {
+      share += agent.influences[k].share;
+      if (k > 0) {
+        EXPECT_GE(agent.influences[k - 1].share, agent.influences[k].share);
+      }
+      EXPECT_TRUE(std::isfinite(agent.influences[k].mean_accel_mps2));
+    }
+    EXPECT_NEAR(share, 1.0, 1e-9);
+  }
+  // V0 yields to V1 at the junction ahead; V1 on the priority road drives freely.
+  const auto share = [](const AgentIntention& agent, Influence kind) {
+    for (const InfluenceShare& s : agent.influences)
+      if (s.influence == kind) return s.share;
+    return 0.0;
+  };
+  EXPECT_GT(share(it[0], Influence::conflict_after) + share(it[0], Influence::stop_line), 0.2);
+  EXPECT_EQ(share(it[1], Influence::conflict_after), 0.0) << "V1 has right of way";
+  for (const InfluenceShare& s : it[0].influences)
+    if (s.influence == Influence::conflict_after) {
+      EXPECT_LT(s.mean_accel_mps2, -0.5) << "yielding brakes";
+    }
+}

@@ -37,6 +37,9 @@ void forEachTopLevelScalar(Target& c, Visit&& visit) {
   visit("agent_timeout_s", c.agent_timeout_s);
   visit("maneuvers", c.maneuvers);
   visit("rollout_from_measurement", c.rollout_from_measurement);
+  visit("likelihood_power", c.likelihood_power);
+  visit("standing_start_rate_per_s", c.standing_start_rate_per_s);
+  visit("mode_speed_spread_mps2", c.mode_speed_spread_mps2);
   visit("lane_match_heading_rad", c.lane_match_heading_rad);
   visit("lane_match_margin_m", c.lane_match_margin_m);
   visit("seed", c.seed);
@@ -65,6 +68,11 @@ void forEachActionField(Target& a, Visit&& visit) {
   visit("stopped_speed_mps", a.stopped_speed_mps);
   visit("stopped_distance_m", a.stopped_distance_m);
   visit("rollout_sigma_factor", a.rollout_sigma_factor);
+  visit("sampling_sigma_factor", a.sampling_sigma_factor);
+  visit("desired_speed_factor", a.desired_speed_factor);
+  visit("lateral_offset_time_s", a.lateral_offset_time_s);
+  visit("rollout_accel_relax_s", a.rollout_accel_relax_s);
+  visit("rollout_yaw_relax_s", a.rollout_yaw_relax_s);
   visit("interactions", a.interactions);
 }
 
@@ -337,6 +345,10 @@ void validateWith(const FilterConfig& c, const Checker& check) {
   check.probability(c.reinjection_probability, "/reinjection_probability");
   check.probability(c.route_switch_probability, "/route_switch_probability");
   check.positive(c.agent_timeout_s, "/agent_timeout_s");
+  check.require(std::isfinite(c.likelihood_power) && c.likelihood_power > 0.0 && c.likelihood_power <= 1.0,
+                "/likelihood_power", "in (0, 1]", c.likelihood_power);
+  check.nonNegative(c.standing_start_rate_per_s, "/standing_start_rate_per_s");
+  check.nonNegative(c.mode_speed_spread_mps2, "/mode_speed_spread_mps2");
   check.require(std::isfinite(c.lane_match_heading_rad) && c.lane_match_heading_rad > 0.0 &&
                     c.lane_match_heading_rad <= std::numbers::pi,
                 "/lane_match_heading_rad", "in (0, pi]", c.lane_match_heading_rad);
@@ -365,6 +377,11 @@ void validateWith(const FilterConfig& c, const Checker& check) {
   check.nonNegative(a.stopped_speed_mps, "/action/stopped_speed_mps");
   check.nonNegative(a.stopped_distance_m, "/action/stopped_distance_m");
   check.nonNegative(a.rollout_sigma_factor, "/action/rollout_sigma_factor");
+  check.nonNegative(a.sampling_sigma_factor, "/action/sampling_sigma_factor");
+  check.positive(a.desired_speed_factor, "/action/desired_speed_factor");
+  check.nonNegative(a.lateral_offset_time_s, "/action/lateral_offset_time_s");
+  check.nonNegative(a.rollout_accel_relax_s, "/action/rollout_accel_relax_s");
+  check.nonNegative(a.rollout_yaw_relax_s, "/action/rollout_yaw_relax_s");
 
   forEachSigmaGroup(c, [&](std::string_view group, const StateSigma& sigma) {
     const bool measurement = group == "measurement_noise";

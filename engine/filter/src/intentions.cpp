@@ -3,10 +3,13 @@
 
 #include "scene_filter_impl.hpp"
 
+#include "interplay/kernels/action_bounds.hpp"
+
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <span>
 #include <unordered_map>
@@ -29,6 +32,11 @@ std::vector<PassingOrder> SceneFilter::Impl::orders(ManeuverBits mask, ManeuverB
     if ((mask >> b.slot) & 1u) out.push_back({b.id, ((bits >> b.slot) & 1u) != 0});
   return out;
 }
+
+static_assert(kernels::kBoundKinds == kInfluenceCount &&
+                  static_cast<int>(kernels::BoundKind::conflict_before) == static_cast<int>(Influence::conflict_before) &&
+                  static_cast<int>(kernels::BoundKind::curvature) == static_cast<int>(Influence::curvature),
+              "kernels::BoundKind mirrors interplay::Influence");
 
 void SceneFilter::Impl::computeIntentions() {
   // Element-wise work and per-agent marginals run in parallel; every sum still runs over the
@@ -61,8 +69,12 @@ void SceneFilter::Impl::computeIntentions() {
     std::unordered_map<std::pair<ManeuverBits, ManeuverBits>, std::size_t, PairHash> man_index;
     std::size_t hit = 0;
     double sx = 0, sy = 0, sc = 0, ss = 0, sv = 0;
+    std::array<double, kInfluenceCount> kind_w{}, kind_a{};
     for (std::size_t n = 0; n < N(); ++n) {
       const std::size_t idx = store.at(a.slot, n);
+      const std::size_t kind = std::min<std::size_t>(store.influence[idx], kInfluenceCount - 1);
+      kind_w[kind] += w[n];
+      kind_a[kind] += w[n] * store.accel[idx];
       const std::uint16_t k = store.route[idx];
       ManeuverBits mask = 0;
       if (k != ParticleStore::kNoRoute && k < pr.size()) {
@@ -96,6 +108,11 @@ void SceneFilter::Impl::computeIntentions() {
     it.mean_y = sy;
     it.mean_theta = std::atan2(ss, sc);
     it.mean_v = sv;
+    for (std::size_t kind = 0; kind < kInfluenceCount; ++kind)
+      if (kind_w[kind] > 0.0)
+        it.influences.push_back({static_cast<Influence>(kind), kind_w[kind], kind_a[kind] / kind_w[kind]});
+    std::stable_sort(it.influences.begin(), it.influences.end(),
+                     [](const InfluenceShare& x, const InfluenceShare& y) { return x.share > y.share; });
   });
   // The joint P(R, M) (eq. 1) and each combination's weighted moments. Particles are grouped by
   // their key (route, relevant mask, orders per agent) through a hash sort, not a map of vectors

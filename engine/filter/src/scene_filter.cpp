@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <limits>
 #include <unordered_set>
 
@@ -122,6 +123,8 @@ void SceneFilter::Impl::step_(double t_s, std::span<const Measurement> ms, std::
       agents.push_back(std::move(fresh));
       continue;
     }
+    a->z_prev = a->z;
+    a->prev_seen_s = a->last_seen_s;
     a->z = m;
     a->last_seen_s = t_s;
     matches = matchLanes(*map, {m.x, m.y}, m.theta, matchOptions());
@@ -169,7 +172,7 @@ void SceneFilter::Impl::step_(double t_s, std::span<const Measurement> ms, std::
   reinitialiseLostAgents(z);
   const kernels::MeasurementSigma sigma{cfg.measurement_noise.x_m, cfg.measurement_noise.y_m,
                                         cfg.measurement_noise.theta_rad, cfg.measurement_noise.v_mps};
-  kernels::addMeasurementLogLikelihood(store, z, sigma);
+  kernels::addMeasurementLogLikelihood(store, z, sigma, cfg.likelihood_power);
   double total = kernels::normalizeLogWeights(store.log_weight);
   if (!std::isfinite(total)) {
     ++diag.weight_collapses;
@@ -279,6 +282,21 @@ const std::vector<Route>& SceneFilter::routes(AgentId id) const {
 std::optional<Measurement> SceneFilter::lastMeasurement(AgentId id) const {
   for (const auto& a : impl_->agents)
     if (a.id == id) return a.last_seen_s == impl_->t_last ? std::optional<Measurement>(a.z) : std::nullopt;
+  throw InputError("SceneFilter: " + idText(id) + " is not tracked");
+}
+
+MeasuredRates SceneFilter::measuredRates(AgentId id) const {
+  for (const auto& a : impl_->agents) {
+    if (a.id != id) continue;
+    MeasuredRates r;
+    if (a.last_seen_s != impl_->t_last || a.prev_seen_s < 0.0) return r;
+    const double dt = a.last_seen_s - a.prev_seen_s;
+    if (!(dt > 0.0)) return r;
+    r.valid = true;
+    r.accel_mps2 = (a.z.v - a.z_prev.v) / dt;
+    r.yaw_rate_rps = std::remainder(a.z.theta - a.z_prev.theta, 2.0 * std::numbers::pi) / dt;
+    return r;
+  }
   throw InputError("SceneFilter: " + idText(id) + " is not tracked");
 }
 

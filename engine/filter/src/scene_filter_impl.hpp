@@ -40,6 +40,8 @@ struct AgentTrack {
   std::size_t slot = 0;
   double last_seen_s = 0.0;
   Measurement z;
+  Measurement z_prev;         // the measurement before z, when prev_seen_s >= 0
+  double prev_seen_s = -1.0;
   bool on_map = false;
   bool initialised = false;
   std::vector<Route> routes;

@@ -40,6 +40,20 @@ struct FilterConfig {
   /// each agent's measurement of the last update (the combination still sets routes and maneuvers),
   /// for precise sensors, where the particle mean lags the measurement.
   bool rollout_from_measurement = false;
+  /// Tempering: each update adds likelihood_power * log p(z | x) to the particle weights. 1 = the
+  /// paper. With a misspecified action model and precise measurements the full likelihood of a whole
+  /// scene is far too sharp for N particles: the weights collapse and the route posterior drifts to
+  /// 0 or 1 (docs/model.md).
+  double likelihood_power = 1.0;
+  /// Predictions: a standing agent (v < 0.5 m/s at t0) starts moving at this rate (1/s, exponential
+  /// waiting time, fitted from recordings); each of its modes is split into "waits" (stays for the
+  /// whole horizon, P = exp(-rate T)) and the model's rollout. 0 = no split (the paper).
+  double standing_start_rate_per_s = 0.0;
+  /// Predictions: each mode gets longitudinal variants "slow" and "fast" (acceleration offset of
+  /// -+sqrt(3) times this, m/s^2, P = 1/6 each; "nominal" keeps 2/3: the three-point Gauss-Hermite
+  /// rule of a Gaussian acceleration offset), so that the modes span how fast the agent may go.
+  /// 0 = no variants (the paper). The predicted sigma_m grows by the same spread.
+  double mode_speed_spread_mps2 = 0.0;
   double lane_match_heading_rad = std::numbers::pi / 4.0;  ///< lane matching heading tolerance
   double lane_match_margin_m = 0.5;            ///< lane matching lateral tolerance beyond the bounds
   std::uint64_t seed = 1;                      ///< results are a pure function of seed and input

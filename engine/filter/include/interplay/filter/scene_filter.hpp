@@ -19,6 +19,13 @@
 
 namespace interplay {
 
+/// An agent's current action as measured: finite differences of its last two measurements.
+struct MeasuredRates {
+  bool valid = false;
+  double accel_mps2 = 0.0;
+  double yaw_rate_rps = 0.0;
+};
+
 /// Checks one update's measurements: finite values, speed >= 0, positive size, unique ids. Throws
 /// InputError starting with `context` and naming the agent id and the time.
 void checkMeasurements(std::span<const Measurement> measurements, double t_s, const std::string& context);
@@ -96,6 +103,10 @@ class SceneFilter {
   /// The agent's measurement of the last update, or nullopt when it was not measured then. Throws
   /// InputError for an unknown id.
   std::optional<Measurement> lastMeasurement(AgentId id) const;
+  /// The agent's acceleration and yaw rate from its last two measurements (finite differences over
+  /// the time between them); valid = false when it was not measured in the last update or has only
+  /// one measurement. Throws InputError for an unknown id.
+  MeasuredRates measuredRates(AgentId id) const;
   /// Agent slot in the particle store. Throws InputError for an unknown id.
   std::size_t slot(AgentId id) const;
 
