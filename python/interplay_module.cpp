@@ -6,6 +6,7 @@
 #include "interplay/eval/metrics.hpp"
 #include "interplay/map/map_io.hpp"
 
+#include <cmath>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -104,7 +105,38 @@ py::dict intentionDict(const AgentIntention& it) {
   p[2] = it.mean_theta;
   p[3] = it.mean_v;
   d["mean_state"] = mean;
+  py::list influences;
+  for (const auto& f : it.influences) {
+    py::dict fd;
+    fd["influence"] = toString(f.influence);
+    fd["share"] = f.share;
+    fd["mean_accel"] = f.mean_accel_mps2;
+    influences.append(fd);
+  }
+  d["influences"] = influences;
   return d;
+}
+
+// Per mode: its variant and, per point, why the action was taken.
+py::list explanationsOf(const AgentPrediction& a) {
+  py::list modes;
+  for (const AgentMode& mode : a.modes) {
+    py::list steps;
+    for (const ActionExplanation& e : mode.explanation) {
+      py::dict sd;
+      sd["influence"] = toString(e.influence);
+      sd["accel"] = e.accel_mps2;
+      sd["bound"] = e.bound_mps2;
+      sd["other"] = e.other ? py::object(py::int_(*e.other)) : py::object(py::none());
+      sd["at_route_s"] = std::isfinite(e.at_route_s_m) ? py::object(py::float_(e.at_route_s_m)) : py::object(py::none());
+      steps.append(sd);
+    }
+    py::dict md;
+    md["variant"] = mode.variant;
+    md["steps"] = steps;
+    modes.append(md);
+  }
+  return modes;
 }
 
 py::dict diagnosticsDict(const FilterDiagnostics& g) {
@@ -256,7 +288,11 @@ PYBIND11_MODULE(interplay, m) {
         py::list l;
         for (const auto& mode : agentOf(p, id).modes) l.append(vectorArray(mode.route));
         return l;
-      }, py::arg("agent_id"), "Lane ids of every mode's route.");
+      }, py::arg("agent_id"), "Lane ids of every mode's route.")
+      .def("explanations", [](const ScenePrediction& p, AgentId id) { return explanationsOf(agentOf(p, id)); },
+           py::arg("agent_id"),
+           "Per mode (most probable first): {'variant': str, 'steps': [{'influence', 'accel', 'bound', 'other', "
+           "'at_route_s'} per point]}: which influence bound the rollout's action at each step.");
 
   py::class_<Engine>(m, "Engine",
                      "Scene filter and interactive predictor on one map. One Engine per thread; the GIL is "

@@ -53,6 +53,7 @@ interplay_test_suite(filter USES filter SOURCES
 interplay_test_suite(predict USES predict SOURCES
   test_trajectory.cpp
   test_scene_predictor.cpp
+  test_mode_variants.cpp
   test_prediction_io.cpp
   test_baselines.cpp)
 # The evaluation is tested on recordings written by the simulator (sim, above eval).

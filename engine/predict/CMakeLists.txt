@@ -5,6 +5,7 @@ interplay_module(predict
   SOURCES
     src/trajectory.cpp
     src/scene_predictor.cpp
+    src/mode_variants.cpp
     src/baselines.cpp
     src/prediction_io.cpp
   USES filter

@@ -331,3 +331,67 @@ TEST(SceneFilter, RouteRejuvenationKeepsEveryRouteAlive) {
   for (std::size_t i = 0; i < ia.size(); ++i)
     for (std::size_t r = 0; r < ia[i].routes.size(); ++r) EXPECT_EQ(ia[i].routes[r].probability, ib[i].routes[r].probability);
 }
+
+TEST(ScenePredictor, ModesExplainEveryStepAndSpanTheSpeedWithVariants) {
+  // V0 on the minor road brakes for the stop / V1 (left-turn scene at t = 5 s): every mode of the
+  // interactive model explains each point; with a speed spread every mode splits into nominal,
+  // slow and fast, the variants of one route/maneuver sum to its mass, and the ML mode is nominal.
+  const auto map = intersection();
+  FilterConfig cfg = precise();
+  cfg.rollout_from_measurement = true;
+  ScenePredictor plain(map, cfg);
+  cfg.mode_speed_spread_mps2 = 0.4;
+  ScenePredictor spread(map, cfg);
+  const auto scene = leftTurnScene(*map);
+  feed(plain, scene, 5.0);
+  feed(spread, scene, 5.0);
+  PredictOptions o;
+  o.horizon_s = 4.0;
+  const ScenePrediction a = plain.predict(o), b = spread.predict(o);
+  std::size_t bound_by_other = 0;
+  for (const AgentPrediction& ap : a.agents) {
+    const AgentPrediction* bp = b.agent(ap.id);
+    ASSERT_NE(bp, nullptr);
+    EXPECT_EQ(bp->modes.size(), 3 * ap.modes.size());
+    double sum = 0.0;
+    for (const AgentMode& m : bp->modes) sum += m.probability;
+    EXPECT_NEAR(sum, 1.0, 1e-9);
+    EXPECT_EQ(bp->modes.front().variant, "nominal");
+    for (const AgentMode& m : ap.modes) {
+      ASSERT_EQ(m.explanation.size(), m.points.size());
+      EXPECT_TRUE(m.variant.empty());
+      for (const ActionExplanation& e : m.explanation) {
+        if (e.other) {
+          EXPECT_NE(*e.other, ap.id);
+          ++bound_by_other;
+        }
+        EXPECT_TRUE(std::isfinite(e.accel_mps2));
+      }
+    }
+  }
+  EXPECT_GT(bound_by_other, 0u) << "someone yields to or follows someone in this scene";
+}
+
+TEST(ScenePredictor, RolloutsStartWithTheMeasuredAcceleration) {
+  // A vehicle that has been accelerating at 1.5 m/s^2: with continuity the first predicted step
+  // keeps accelerating that way (the model alone would take its IDM action).
+  const auto map = intersection();
+  FilterConfig cfg = precise();
+  cfg.rollout_from_measurement = true;
+  cfg.action.rollout_accel_relax_s = 1.0;
+  ScenePredictor p(map, cfg);
+  test::ScriptedAgent v{1, routeOf(*map, {41, 142, 22}), [](double t) { return 10.0 + 5.0 * t + 0.75 * t * t; }};
+  feed(p, {v}, 2.0);
+  const MeasuredRates rates = p.filter().measuredRates(1);
+  ASSERT_TRUE(rates.valid);
+  EXPECT_NEAR(rates.accel_mps2, 1.5, 0.05);
+  EXPECT_NEAR(rates.yaw_rate_rps, 0.0, 1e-6);
+  PredictOptions o;
+  o.horizon_s = 1.0;
+  const ScenePrediction pred = p.predict(o);
+  const AgentMode& m = pred.agents.front().modes.front();
+  const auto z = p.filter().lastMeasurement(1);
+  EXPECT_NEAR(m.points[0].v, z->v + rates.accel_mps2 * 0.2, 1e-6);
+  EXPECT_NEAR(m.explanation[0].accel_mps2, rates.accel_mps2, 1e-5);
+  EXPECT_THROW(p.filter().measuredRates(42), InputError);
+}

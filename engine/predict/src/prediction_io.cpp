@@ -27,6 +27,17 @@ json pointsJson(const std::vector<TrajectoryPoint>& pts) {
   return a;
 }
 
+// One explanation as [influence, accel, bound, other or null, arc length or null].
+json explanationJson(const std::vector<ActionExplanation>& ex) {
+  json a = json::array();
+  for (const ActionExplanation& e : ex) {
+    json other = e.other ? json(*e.other) : json(nullptr);
+    json at = std::isfinite(e.at_route_s_m) ? json(e.at_route_s_m) : json(nullptr);
+    a.push_back({toString(e.influence), e.accel_mps2, e.bound_mps2, other, at});
+  }
+  return a;
+}
+
 }  // namespace
 
 std::string intentionsToJson(double t_s, const std::vector<AgentIntention>& intentions,
@@ -44,6 +55,9 @@ std::string intentionsToJson(double t_s, const std::vector<AgentIntention>& inte
     a["maneuvers"] = json::array();
     for (const ManeuverBelief& m : it.maneuvers)
       a["maneuvers"].push_back({{"orders", ordersJson(m.orders)}, {"probability", m.probability}});
+    a["influences"] = json::array();
+    for (const InfluenceShare& f : it.influences)
+      a["influences"].push_back({{"influence", toString(f.influence)}, {"share", f.share}, {"mean_accel_mps2", f.mean_accel_mps2}});
     j["agents"].push_back(std::move(a));
   }
   j["combinations"] = json::array();
@@ -64,12 +78,17 @@ std::string predictionToJson(const ScenePrediction& p, int indent) {
   j["combinations_total"] = p.combinations_total;
   j["pruned_probability"] = p.pruned_probability;
   j["point_fields"] = {"t_s", "x", "y", "theta", "v"};
+  j["explanation_fields"] = {"influence", "accel_mps2", "bound_mps2", "other", "at_route_s_m"};
   j["agents"] = json::array();
   for (const AgentPrediction& a : p.agents) {
     json modes = json::array();
-    for (const AgentMode& m : a.modes)
-      modes.push_back({{"probability", m.probability}, {"route", m.route}, {"orders", ordersJson(m.orders)},
-                       {"left_map", m.left_map}, {"points", pointsJson(m.points)}, {"sigma_m", m.sigma_m}});
+    for (const AgentMode& m : a.modes) {
+      json mode = {{"probability", m.probability}, {"route", m.route}, {"orders", ordersJson(m.orders)},
+                   {"left_map", m.left_map}, {"points", pointsJson(m.points)}, {"sigma_m", m.sigma_m}};
+      if (!m.variant.empty()) mode["variant"] = m.variant;
+      if (!m.explanation.empty()) mode["explanation"] = explanationJson(m.explanation);
+      modes.push_back(std::move(mode));
+    }
     j["agents"].push_back({{"id", a.id}, {"modes", modes}});
   }
   j["combinations"] = json::array();

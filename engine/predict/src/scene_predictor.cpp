@@ -2,7 +2,9 @@
 
 #include "interplay/error.hpp"
 #include "interplay/filter/scene_tables_build.hpp"
+#include "interplay/kernels/action_bounds.hpp"
 #include "interplay/kernels/rollout.hpp"
+#include "interplay/predict/mode_variants.hpp"
 
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
@@ -32,6 +34,22 @@ kernels::Kinematics planAt(const std::vector<TrajectoryPoint>& plan, double t) {
       return {a.x + u * (b.x - a.x), a.y + u * (b.y - a.y), a.theta + u * wrapAngle(b.theta - a.theta), a.v + u * (b.v - a.v)};
     }
   return {plan.back().x, plan.back().y, plan.back().theta, plan.back().v};
+}
+
+static_assert(kernels::kBoundKinds == kInfluenceCount &&
+                  static_cast<int>(kernels::BoundKind::conflict_before) == static_cast<int>(Influence::conflict_before) &&
+                  static_cast<int>(kernels::BoundKind::stop_line) == static_cast<int>(Influence::stop_line),
+              "kernels::BoundKind mirrors interplay::Influence");
+
+ActionExplanation explanationOf(const kernels::Explanation& e, const std::vector<AgentId>& slot_id) {
+  ActionExplanation out;
+  out.influence = static_cast<Influence>(e.kind);
+  out.accel_mps2 = e.accel;
+  out.bound_mps2 = e.bound;
+  if (e.other >= 0 && static_cast<std::size_t>(e.other) < slot_id.size() && slot_id[static_cast<std::size_t>(e.other)] >= 0)
+    out.other = slot_id[static_cast<std::size_t>(e.other)];
+  out.at_route_s_m = e.at_s;
+  return out;
 }
 
 }  // namespace
@@ -130,12 +148,18 @@ ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
 
   // Rollouts from the measurements: each agent's last measurement, with its arc length on every
   // route hypothesis.
+  // With them, each agent's measured action (the finite differences of its last two measurements)
+  // is where the rollout's action starts (kinematic continuity, rollout_*_relax_s).
   std::vector<std::optional<Measurement>> measured(K);
   std::vector<std::vector<double>> measured_s(K);
+  std::vector<MeasuredRates> rates(K);
+  std::vector<AgentId> slot_id(K, -1);
+  for (const AgentIntention& it : intentions) slot_id[filter_.slot(it.id)] = it.id;
   if (cfg.rollout_from_measurement)
     for (const AgentIntention& it : intentions) {
       const std::size_t slot = filter_.slot(it.id);
       measured[slot] = filter_.lastMeasurement(it.id);
+      rates[slot] = filter_.measuredRates(it.id);
       if (!measured[slot]) continue;
       for (const Route& r : filter_.routes(it.id))
         measured_s[slot].push_back(r.path.project(Vec2(measured[slot]->x, measured[slot]->y)).s_m);
@@ -160,6 +184,8 @@ ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
         start.y[q] = z->y;
         start.theta[q] = z->theta;
         start.v[q] = z->v;
+        start.accel[q] = rates[a.slot].valid ? rates[a.slot].accel_mps2 : 0.0;
+        start.yaw_rate[q] = rates[a.slot].valid ? rates[a.slot].yaw_rate_rps : 0.0;
         if (a.route >= 0) start.route_s[q] = measured_s[a.slot][static_cast<std::size_t>(a.route)];
       }
       kernels::PropagateParams p = pp;
@@ -174,6 +200,7 @@ ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
   const double q_var = 0.5 * (cfg.process_noise.x_m * cfg.process_noise.x_m + cfg.process_noise.y_m * cfg.process_noise.y_m);
   struct Acc {
     AgentMode mode;
+    double best_w = -1.0;  // the explanation is the most probable merged combination's
     std::vector<double> sx, sy, sc, ss, sv, s2;  // weighted sums per step
   };
   std::vector<std::vector<Acc>> acc(intentions.size());
@@ -208,6 +235,12 @@ ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
         it = acc[q].end() - 1;
       }
       const double w = cs.probability;
+      if (w > it->best_w) {
+        it->best_w = w;
+        it->mode.explanation.clear();
+        for (std::size_t k = 0; k < steps; ++k)
+          it->mode.explanation.push_back(explanationOf(r.explanation[a.slot * steps + k], slot_id));
+      }
       it->mode.probability += w;
       it->mode.left_map = it->mode.left_map || left;
       for (std::size_t k = 0; k < steps; ++k) {
@@ -238,6 +271,15 @@ ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
         x.mode.sigma_m.push_back(std::sqrt(std::max(0.0, x.s2[k] / W - 0.5 * (mx * mx + my * my))));
       }
       per_agent[q].modes.push_back(std::move(x.mode));
+    }
+    // Longitudinal variants of every mode (mode_variants.hpp).
+    if (cfg.standing_start_rate_per_s > 0.0 || cfg.mode_speed_spread_mps2 > 0.0) {
+      const std::size_t slot = filter_.slot(intentions[q].id);
+      const auto& z = measured[slot];
+      VariantStart st{z ? z->x : intentions[q].mean_x, z ? z->y : intentions[q].mean_y,
+                      z ? z->theta : intentions[q].mean_theta, z ? z->v : intentions[q].mean_v, t0};
+      per_agent[q].modes = longitudinalVariants(per_agent[q].modes, st, cfg.standing_start_rate_per_s,
+                                                cfg.mode_speed_spread_mps2);
     }
     std::stable_sort(per_agent[q].modes.begin(), per_agent[q].modes.end(),
                      [](const AgentMode& x, const AgentMode& y) { return x.probability > y.probability; });
