@@ -61,7 +61,8 @@ interplay_test_suite(eval USES eval sim SOURCES
   test_metrics.cpp
   test_tracks.cpp
   test_evaluation.cpp
-  test_view_data.cpp)
+  test_view_data.cpp
+  test_fit.cpp)
 interplay_test_suite(sim USES sim SOURCES
   test_simulator.cpp
   test_paper_scenes.cpp

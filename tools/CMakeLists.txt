@@ -14,9 +14,9 @@ add_custom_command(
 # Clang take any length.
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp PROPERTIES COMPILE_OPTIONS -Wno-overlength-strings)
 
-add_executable(interplay interplay_main.cpp cli_common.cpp eval_command.cpp scale_command.cpp view_command.cpp
+add_executable(interplay interplay_main.cpp cli_common.cpp eval_command.cpp fit_command.cpp scale_command.cpp view_command.cpp
                          view_page.cpp ${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp)
-target_link_libraries(interplay PRIVATE interplay::engine CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(interplay PRIVATE interplay::engine CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb
                                         interplay_warnings)
 target_compile_definitions(interplay PRIVATE INTERPLAY_PLOT_SCRIPT="${CMAKE_SOURCE_DIR}/tools/plot_reproduce.py")
 target_compile_definitions(interplay PRIVATE INTERPLAY_PLOT_SCALE_SCRIPT="${CMAKE_SOURCE_DIR}/tools/plot_scale.py")

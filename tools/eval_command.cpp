@@ -21,8 +21,6 @@ namespace interplay::cli {
 
 namespace fs = std::filesystem;
 
-namespace {
-
 // The dataset's own layout: ROOT/maps/NAME.osm and ROOT/recorded_trackfiles/NAME/vehicle_tracks_*.csv
 // (also accepted: a maps/ subfolder such as maps/original/, and tracks/NAME/ for track files).
 std::pair<std::string, std::vector<std::string>> findDataset(const EvalCommand& cmd) {
@@ -59,6 +57,8 @@ std::pair<std::string, std::vector<std::string>> findDataset(const EvalCommand& 
   }
   return {map.string(), tracks};
 }
+
+namespace {
 
 // Pedestrian files beside the vehicle files (pedestrian_tracks_NNN.csv), counted, not used.
 std::size_t countPedestrianFile(const std::string& vehicle_csv) {

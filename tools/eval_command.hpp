@@ -58,6 +58,10 @@ struct LoadedTracks {
 };
 LoadedTracks loadTracks(const std::string& csv_path);
 
+/// The map and track files of --dataset ROOT --scenario NAME [--files ...] (the dataset's layout,
+/// or maps/SUB/NAME.osm and tracks/NAME/). Throws InputError naming what is missing.
+std::pair<std::string, std::vector<std::string>> findDataset(const EvalCommand& cmd);
+
 /// A progress bar for evaluate() on stderr (at most 5 updates a second).
 std::function<void(const EvalProgress&)> replayProgressBar();
 

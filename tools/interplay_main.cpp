@@ -2,6 +2,7 @@
 
 #include "cli_common.hpp"
 #include "eval_command.hpp"
+#include "fit_command.hpp"
 #include "interplay/error.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/map/map_io.hpp"
@@ -254,6 +255,9 @@ int main(int argc, char** argv) {
 
   interplay::cli::EvalCommand eval_cmd;
   CLI::App* eval = interplay::cli::addEvalCommand(app, eval_cmd);
+  interplay::cli::FitCommand fit_cmd;
+  CLI::App* fit = interplay::cli::addFitCommand(app, fit_cmd);
+  fit_cmd.groups = interplay::cli::fitGroupsFromArgs(argc, argv, fit_cmd.map_pending);
   const auto scale = interplay::cli::addScaleCommand(app);
   const auto view = interplay::cli::addViewCommand(app);
 
@@ -267,6 +271,7 @@ int main(int argc, char** argv) {
     if (*rep) return runReproduce(rep_cmd);
     if (*demo) return runDemo(demo_cmd);
     if (*eval) return interplay::cli::runEval(eval_cmd);
+    if (*fit) return interplay::cli::runFit(fit_cmd);
     if (const int rc = scale(); rc >= 0) return rc;
     if (const int rc = view(); rc >= 0) return rc;
   } catch (const interplay::Error& e) {

@@ -9,5 +9,6 @@ interplay_module(eval
     src/evaluation.cpp
     src/eval_report.cpp
     src/view_data.cpp
+    src/fit.cpp
   USES predict
-  PRIVATE nlohmann_json::nlohmann_json)
+  PRIVATE nlohmann_json::nlohmann_json TBB::tbb)

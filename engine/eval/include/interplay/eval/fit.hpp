@@ -1,0 +1,117 @@
+#pragma once
+// `interplay fit`: the model's parameters estimated from recorded traffic (docs/fit.md).
+//
+// Every vehicle's route is taken in hindsight (the route hypothesis it actually drove, as the
+// route KL of eval decides it), the passing orders at conflict areas from who actually entered
+// first, and every other vehicle's state from the recording. Given those, the action model's
+// influences are deterministic functions of the parameters, and the recorded accelerations and
+// yaw rates have a likelihood under the filter's action distribution N(mu(theta), sigma). The fit:
+//  1. action:   a_d, b_d, T_d, d_d, desired_speed_factor, a_lat, conflict_time_gap, sigma_a and the
+//               sampling factor by maximum likelihood of the recorded accelerations (Nelder-Mead in
+//               log space, standard errors from the Hessian's diagonal);
+//  2. lane keeping: lookahead_time, lookahead_min, lateral_offset_time and sigma_thetadot by
+//               maximum likelihood of the recorded yaw rates;
+//  3. continuity: the time constants with which the residuals (recorded minus model action) decay,
+//               from their lag-one autocorrelation (an Ornstein-Uhlenbeck residual, whose expected
+//               future is exactly the rollouts' relaxation), and the spread of the persistent part
+//               (the mean residual over 3 s windows) for the longitudinal mode variants;
+//  4. standing: the rate at which standing vehicles start (exponential waiting time with censoring);
+//  5. process noise: Q_x/Q_y from the position residuals of the kinematics under the recorded action;
+//  6. tempering: the likelihood power by the route log score (route KL) of filter replays of the
+//               files. With R fixed, the power is the same as fitting an effective R = R / sqrt(power).
+// Deterministic: no random draws outside the filter replays, which use the configuration's seed.
+
+#include "interplay/eval/tracks.hpp"
+#include "interplay/filter/config.hpp"
+#include "interplay/map/map.hpp"
+#include "interplay/types.hpp"
+
+#include <array>
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace interplay {
+
+/// One recording and its map.
+struct FitFile {
+  std::shared_ptr<const Map> map;
+  TrackFile tracks;
+};
+
+struct FitOptions {
+  FilterConfig start;                        ///< the starting point (and everything not fitted)
+  std::size_t max_evaluations = 400;         ///< per Nelder-Mead stage
+  std::vector<double> likelihood_powers{1.0, 0.3, 0.1, 0.03, 0.01};  ///< empty: keep start's power
+  double filter_duration_s = 60.0;           ///< seconds of each file replayed per power (0: all)
+  /// Progress: stage name and a fraction in [0, 1] of that stage.
+  std::function<void(const std::string&, double)> progress;
+};
+
+/// One fitted parameter: its configuration key (JSON path), start and fitted value, standard error
+/// (NaN when not available).
+struct FitParameter {
+  std::string key;
+  double before = 0.0, value = 0.0, std_error = 0.0;
+};
+
+/// One stage of the fit and its log-likelihood (sum over its samples) before and after.
+struct FitStage {
+  std::string name;
+  std::size_t samples = 0;
+  double loglik_before = 0.0, loglik_after = 0.0;
+  std::size_t evaluations = 0;
+  std::vector<FitParameter> parameters;
+  std::string note;
+};
+
+/// How much an influence explains: the samples whose action it bound, their mean log-likelihood
+/// and mean residual (recorded minus model acceleration), with the start and the fitted parameters.
+struct InfluenceFit {
+  Influence influence = Influence::free;
+  std::size_t samples_before = 0, samples_after = 0;
+  double loglik_before = 0.0, loglik_after = 0.0;      ///< mean per sample
+  double residual_before = 0.0, residual_after = 0.0;  ///< mean, m/s^2
+};
+
+/// One point of the tempering grid.
+struct PowerScore {
+  double power = 1.0;
+  double route_kl = 0.0;        ///< mean over determined samples of all replayed files
+  double ml_fde_1s = 0.0, ml_fde_3s = 0.0;
+  std::size_t samples = 0;
+};
+
+struct FitReport {
+  FilterConfig config;  ///< the fitted configuration
+  std::vector<std::string> files;
+  std::size_t vehicle_steps = 0, samples = 0, samples_without_route = 0;
+  std::vector<FitStage> stages;
+  std::array<InfluenceFit, kInfluenceCount> influences{};
+  std::vector<PowerScore> powers;
+  std::vector<std::string> notes;
+};
+
+/// Fits the model to the files. Throws InputError when the files hold no usable samples.
+FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options);
+
+/// The report as JSON (the fitted configuration under "config").
+std::string fitReportJson(const FitReport& report, int indent = 2);
+
+/// The report as text tables for the terminal.
+std::string fitReportText(const FitReport& report);
+
+namespace fit_detail {
+
+/// Minimises f from x0 with the Nelder-Mead simplex (reflection 1, expansion 2, contraction 1/2,
+/// shrink 1/2), initial simplex x0 + step e_i, until the spread of the simplex values is below
+/// tolerance or max_evaluations is reached. Deterministic. Returns the best point; evaluations
+/// receives the number of calls.
+std::vector<double> nelderMead(const std::function<double(const std::vector<double>&)>& f, std::vector<double> x0,
+                               double step, std::size_t max_evaluations, double tolerance, std::size_t& evaluations);
+
+}  // namespace fit_detail
+
+}  // namespace interplay

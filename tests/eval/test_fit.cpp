@@ -1,0 +1,147 @@
+// `interplay fit`: the optimiser, and the fit on synthetic recordings whose drivers follow the
+// action model with known parameters (so the fit has a known answer).
+
+#include "interplay/error.hpp"
+#include "interplay/eval/fit.hpp"
+#include "interplay/map/json_map.hpp"
+#include "interplay/routing/route.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+using namespace interplay;
+
+TEST(FitOptimiser, NelderMeadFindsTheMinimumOfARotatedQuadratic) {
+  const auto f = [](const std::vector<double>& x) {
+    const double a = x[0] - 1.0, b = x[1] + 2.0, c = x[2] - 0.5;
+    return 3.0 * a * a + 2.0 * b * b + c * c + a * b;
+  };
+  std::size_t evals = 0, evals2 = 0;
+  const std::vector<double> x = fit_detail::nelderMead(f, {0.0, 0.0, 0.0}, 0.5, 2000, 1e-14, evals);
+  EXPECT_NEAR(x[0], 1.0, 1e-4);
+  EXPECT_NEAR(x[1], -2.0, 1e-4);
+  EXPECT_NEAR(x[2], 0.5, 1e-4);
+  EXPECT_LE(evals, 2000u);
+  // Deterministic, and the evaluation budget is respected.
+  EXPECT_EQ(fit_detail::nelderMead(f, {0.0, 0.0, 0.0}, 0.5, 2000, 1e-14, evals2), x);
+  std::size_t few = 0;
+  fit_detail::nelderMead(f, {0.0, 0.0, 0.0}, 0.5, 20, 1e-14, few);
+  EXPECT_LE(few, 20u + 3u);  // a shrink step may finish the iteration it started
+}
+
+namespace {
+
+// Vehicles on the built-in intersection's eastbound main road (lanes 41, 142, 22), each entering
+// 12 s after the previous one (never close enough to follow), driving by the IDM free-road law
+// towards factor * the speed limit with acceleration a_d, 10 Hz like INTERACTION.
+TrackFile idmRecording(const Map& map, double a_d, double factor, int vehicles, const std::string& name) {
+  std::vector<LaneIndex> lanes;
+  for (LaneId id : {41, 142, 22}) lanes.push_back(*map.find(id));
+  const Route route = makeRoute(map, lanes);
+  const double v_lim = map.lane(lanes.front()).speed_limit_mps * factor;
+  std::ostringstream csv;
+  csv << "track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n";
+  for (int k = 0; k < vehicles; ++k) {
+    double s = 5.0, v = 3.0 + k;
+    const int first = 1 + 120 * k;
+    for (int f = first; s < route.length() - 5.0; ++f) {
+      const Vec2 p = route.path.pointAt(s);
+      const double h = route.path.headingAt(s);
+      csv << k + 1 << "," << f << "," << 100 * f << ",car," << p.x() << "," << p.y() << "," << v * std::cos(h) << ","
+          << v * std::sin(h) << "," << h << ",4.5,1.8\n";
+      const double r = v / v_lim;
+      const double a = a_d * (1.0 - r * r * r * r);
+      s += v * 0.1 + 0.5 * a * 0.01;
+      v += a * 0.1;
+    }
+  }
+  std::istringstream in(csv.str());
+  return parseTrackCsv(in, name);
+}
+
+FitOptions quickOptions() {
+  FitOptions o;
+  o.start = preset("interaction");
+  o.likelihood_powers.clear();  // no filter replays in the unit test
+  o.max_evaluations = 800;
+  return o;
+}
+
+}  // namespace
+
+TEST(Fit, RecoversTheDesiredSpeedFactorAndComfortableAcceleration) {
+  const auto map = std::make_shared<const Map>(loadBuiltinMap("intersection4"));
+  const std::vector<FitFile> files{{map, idmRecording(*map, 1.2, 0.8, 4, "synthetic_idm.csv")}};
+  const FitReport r = fitModel(files, quickOptions());
+  EXPECT_GT(r.samples, 300u);
+  ASSERT_FALSE(r.stages.empty());
+  const FitStage& action = r.stages.front();
+  EXPECT_EQ(action.name, "action");
+  EXPECT_GE(action.loglik_after, action.loglik_before);
+  EXPECT_NEAR(r.config.action.desired_speed_factor, 0.8, 0.05);
+  EXPECT_NEAR(r.config.action.idm_accel_mps2, 1.2, 0.25);
+  // The drivers follow the law exactly: the fitted noise is far below the starting 0.5 m/s^2.
+  EXPECT_LT(r.config.action.sigma_accel_mps2, 0.2);
+  // Free driving explains (nearly) every sample after the fit.
+  const InfluenceFit& free = r.influences[static_cast<std::size_t>(Influence::free)];
+  const InfluenceFit& limit = r.influences[static_cast<std::size_t>(Influence::speed_limit)];
+  EXPECT_GT(free.samples_after + limit.samples_after, r.samples * 9 / 10);
+  // Every fitted key is a configuration key, and the configuration validates and round-trips.
+  EXPECT_NO_THROW(validate(r.config));
+  const FilterConfig back = parseFilterConfig(toJson(r.config), "fitted.json");
+  EXPECT_EQ(toJson(back), toJson(r.config));
+  const std::string json = fitReportJson(r);
+  EXPECT_NE(json.find("\"desired_speed_factor\""), std::string::npos);
+  EXPECT_NE(fitReportText(r).find("action"), std::string::npos);
+}
+
+TEST(Fit, DeterministicAndIndependentOfTheFileOrderWithinAMap) {
+  const auto map = std::make_shared<const Map>(loadBuiltinMap("intersection4"));
+  FitOptions o = quickOptions();
+  o.max_evaluations = 150;
+  const TrackFile a = idmRecording(*map, 1.0, 1.1, 2, "a.csv"), b = idmRecording(*map, 0.8, 0.9, 2, "b.csv");
+  const FitReport r1 = fitModel({{map, a}, {map, b}}, o);
+  const FitReport r2 = fitModel({{map, a}, {map, b}}, o);
+  EXPECT_EQ(toJson(r1.config), toJson(r2.config));
+  EXPECT_EQ(fitReportJson(r1), fitReportJson(r2));
+}
+
+TEST(Fit, StandingVehiclesGiveTheStartRate) {
+  // One vehicle stands for 10 s and then drives off: one start in 10 s standing.
+  const auto map = std::make_shared<const Map>(loadBuiltinMap("intersection4"));
+  std::vector<LaneIndex> lanes;
+  for (LaneId id : {41, 142, 22}) lanes.push_back(*map->find(id));
+  const Route route = makeRoute(*map, lanes);
+  std::ostringstream csv;
+  csv << "track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n";
+  double s = 20.0, v = 0.0;
+  for (int f = 1; f <= 200; ++f) {
+    const Vec2 p = route.path.pointAt(s);
+    const double h = route.path.headingAt(s);
+    csv << "1," << f << "," << 100 * f << ",car," << p.x() << "," << p.y() << "," << v * std::cos(h) << "," << v * std::sin(h)
+        << "," << h << ",4.5,1.8\n";
+    if (f > 100) {
+      s += v * 0.1 + 0.5 * 1.0 * 0.01;
+      v += 0.1;
+    }
+  }
+  std::istringstream in(csv.str());
+  const FitReport r = fitModel({{map, parseTrackCsv(in, "standing.csv")}}, quickOptions());
+  EXPECT_NEAR(r.config.standing_start_rate_per_s, 1.0 / 10.0, 0.02);
+}
+
+TEST(Fit, TooFewSamplesIsAClearError) {
+  const auto map = std::make_shared<const Map>(loadBuiltinMap("intersection4"));
+  std::istringstream in("track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n"
+                        "1,1,100,car,500,500,1,0,0,4.5,1.8\n1,2,200,car,500.1,500,1,0,0,4.5,1.8\n");
+  try {
+    fitModel({{map, parseTrackCsv(in, "offmap.csv")}}, quickOptions());
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("usable vehicle steps"), std::string::npos);
+  }
+}
