@@ -307,6 +307,35 @@ TEST(MapBuilder, PlacesRuleStopLinesAndFreeStopLinesOnTheCentreline) {
   EXPECT_TRUE(hasMessage(map.diagnostics().warnings, "stop line 301 crosses no lane"));
 }
 
+TEST(MapBuilder, RuleLineDefaultsAndLinesAtTheLaneEnd) {
+  MapBuilder b("test");
+  auto l1 = straightLane(1, {0, 0}, {20, 0});
+  LaneRuleSpec light{80, RuleKind::TrafficLight, RuleRole::Yield, {{18, -2}, {18, 2}}, 0, std::nullopt};
+  l1.rules.push_back(light);
+  b.addLane(l1);
+  auto l2 = straightLane(2, {0, 10}, {20, 10});
+  LaneRuleSpec sign{81, RuleKind::StopSign, RuleRole::Yield, {}, 0, std::nullopt};
+  sign.line_at_end = true;
+  l2.rules.push_back(sign);
+  b.addLane(l2);
+  b.addPlainStopLine({402, {{5, 9}, {5, 11}}});
+  b.addPlainStopLine({401, {{6, 9}, {6, 11}}});
+  const Map map = b.build();
+  const Lane& a = map.lane(*map.find(1));
+  ASSERT_EQ(a.stop_lines.size(), 1u);
+  EXPECT_FALSE(a.stop_lines[0].must_stop) << "a traffic light of unknown state is no stop every time";
+  const Lane& c = map.lane(*map.find(2));
+  ASSERT_EQ(c.stop_lines.size(), 1u) << "plain stop lines give no stop";
+  EXPECT_NEAR(c.stop_lines[0].s_m, 19.5, 1e-9);
+  EXPECT_EQ(c.stop_lines[0].source_id, 81);
+  EXPECT_TRUE(c.stop_lines[0].must_stop) << "a stop sign's line is a full stop";
+  ASSERT_TRUE(c.rules[0].stop_s_m.has_value());
+  EXPECT_NEAR(*c.rules[0].stop_s_m, 19.5, 1e-9);
+  ASSERT_EQ(map.plainStopLines().size(), 2u);
+  EXPECT_EQ(map.plainStopLines()[0].source_id, 401) << "sorted by id";
+  EXPECT_EQ(map.plainStopLines()[1].source_id, 402);
+}
+
 TEST(MapBuilder, LaneLookupByIdAndIndex) {
   MapBuilder b("test");
   b.addLane(straightLane(42, {0, 0}, {10, 0}));

@@ -498,8 +498,156 @@ TEST(OsmParse, TrafficLightReferencedByALanelet) {
   ASSERT_TRUE(rule->stop_s_m.has_value());
   EXPECT_NEAR(*rule->stop_s_m, laneById(map, 20).length(), 0.05);
   EXPECT_TRUE(laneById(map, 10).rules.empty());
-  // Way 150 is a stop line no rule uses: a free stop line, but it crosses no lane.
-  EXPECT_MESSAGE(map.diagnostics().warnings, "stop line 150");
+  // The signal state is unknown: the line is where a vehicle waits when it has to, not a stop
+  // every time (a mandatory stop would be a permanent red).
+  ASSERT_EQ(laneById(map, 20).stop_lines.size(), 1u);
+  EXPECT_FALSE(laneById(map, 20).stop_lines[0].must_stop);
+  // Way 150 is a stop line no rule uses: a plain marking.
+  ASSERT_EQ(map.plainStopLines().size(), 1u);
+  EXPECT_EQ(map.plainStopLines()[0].source_id, 150);
+}
+
+TEST(OsmParse, TrafficLightWithoutRefLineHasItsLineAtTheLaneletEnd) {
+  OsmText osm = crossing("");
+  osm.lanelet(20, 121, 120, OsmText::member("relation", 52, "regulatory_element"));
+  osm.way(160, {{5, -2}, {5, -1}}, OsmText::tag("type", "traffic_light"));
+  osm.relation(52, OsmText::member("way", 160, "refers") + OsmText::tag("subtype", "traffic_light") +
+                       OsmText::tag("type", "regulatory_element"));
+  const Map map = parseOsmMap(osm.str(), "inline.osm");
+  const Lane& lane = laneById(map, 20);
+  const LaneRule* rule = findRule(lane, 52);
+  ASSERT_NE(rule, nullptr);
+  ASSERT_TRUE(rule->stop_s_m.has_value());
+  EXPECT_NEAR(*rule->stop_s_m, lane.length() - 0.5, 1e-6);
+  ASSERT_EQ(lane.stop_lines.size(), 1u);
+  EXPECT_EQ(lane.stop_lines[0].source_id, 52) << "a line without a way carries the element's id";
+  EXPECT_FALSE(lane.stop_lines[0].must_stop);
+}
+
+/// Lanelet 20 (northbound, ending at y = -2) references element 60, a traffic_sign whose `refers`
+/// is way 161 tagged `sign_tags` and whose ref_line is way 130 (if `with_line`); lanelet 10 crosses.
+OsmText stopSignCrossing(const std::string& sign_tags, const std::string& element_tags,
+                         bool with_line) {
+  OsmText osm = crossing(OsmText::tag("type", "stop_line"));
+  osm.lanelet(10, 111, 110)
+      .lanelet(20, 121, 120, OsmText::member("relation", 60, "regulatory_element"));
+  osm.way(161, {{5, -3}, {5, -2.5}}, sign_tags);
+  osm.relation(60, (with_line ? OsmText::member("way", 130, "ref_line") : std::string()) +
+                       OsmText::member("way", 161, "refers") + element_tags +
+                       OsmText::tag("subtype", "traffic_sign") +
+                       OsmText::tag("type", "regulatory_element"));
+  return osm;
+}
+
+TEST(OsmParse, StopSignElementStopsItsLaneletAtItsRefLine) {
+  // As Autoware writes it: the sign is a traffic_sign way with subtype stop_sign.
+  const OsmText osm = stopSignCrossing(
+      OsmText::tag("subtype", "stop_sign") + OsmText::tag("type", "traffic_sign"), "", true);
+  const Map map = parseOsmMap(osm.str(), "inline.osm");
+  const Lane& lane = laneById(map, 20);
+  const LaneRule* rule = findRule(lane, 60);
+  ASSERT_NE(rule, nullptr);
+  EXPECT_EQ(rule->kind, RuleKind::StopSign);
+  EXPECT_EQ(rule->role, RuleRole::Yield);
+  ASSERT_TRUE(rule->stop_s_m.has_value());
+  EXPECT_NEAR(*rule->stop_s_m, lane.length(), 0.05);
+  ASSERT_EQ(lane.stop_lines.size(), 1u);
+  EXPECT_EQ(lane.stop_lines[0].source_id, 130);
+  EXPECT_TRUE(lane.stop_lines[0].must_stop);
+  EXPECT_TRUE(laneById(map, 10).rules.empty()) << "the crossing lanelet does not reference it";
+  EXPECT_TRUE(laneById(map, 10).stop_lines.empty());
+  // 130 is the element's line; 150 is referenced by nothing.
+  ASSERT_EQ(map.plainStopLines().size(), 1u);
+  EXPECT_EQ(map.plainStopLines()[0].source_id, 150);
+  EXPECT_FALSE(anyContains(map.diagnostics().warnings, {"unsupported"}));
+}
+
+TEST(OsmParse, StopSignNamedBySignCodeOrSignTypeTag) {
+  // A US sign code on the sign, and an element without a refers subtype that names the sign itself.
+  const OsmText us = stopSignCrossing(
+      OsmText::tag("subtype", "usR1-1") + OsmText::tag("type", "traffic_sign"), "", true);
+  const LaneRule* rule = findRule(laneById(parseOsmMap(us.str(), "us.osm"), 20), 60);
+  ASSERT_NE(rule, nullptr);
+  EXPECT_EQ(rule->kind, RuleKind::StopSign);
+  const OsmText tagged =
+      stopSignCrossing(OsmText::tag("type", "traffic_sign"), OsmText::tag("sign_type", "de206"), false);
+  const Map map = parseOsmMap(tagged.str(), "de.osm");
+  const Lane& lane = laneById(map, 20);
+  rule = findRule(lane, 60);
+  ASSERT_NE(rule, nullptr);
+  EXPECT_EQ(rule->kind, RuleKind::StopSign);
+  // Without a ref_line the stop is at the lanelet's end, and both drawn lines are plain markings.
+  ASSERT_TRUE(rule->stop_s_m.has_value());
+  EXPECT_NEAR(*rule->stop_s_m, lane.length() - 0.5, 1e-6);
+  ASSERT_EQ(lane.stop_lines.size(), 1u);
+  EXPECT_TRUE(lane.stop_lines[0].must_stop);
+  EXPECT_EQ(map.plainStopLines().size(), 2u);
+}
+
+TEST(OsmParse, TrafficSignThatIsNotAStopSignIsIgnored) {
+  const OsmText osm = stopSignCrossing(
+      OsmText::tag("subtype", "de205") + OsmText::tag("type", "traffic_sign"), "", true);
+  const Map map = parseOsmMap(osm.str(), "inline.osm");
+  EXPECT_TRUE(laneById(map, 20).rules.empty());
+  EXPECT_TRUE(laneById(map, 20).stop_lines.empty());
+  EXPECT_MESSAGE(map.diagnostics().warnings, "inline.osm", "ignored 1", "traffic_sign (de205) 1");
+  EXPECT_EQ(map.plainStopLines().size(), 2u) << "an ignored element's line gives no stop either";
+}
+
+TEST(OsmParse, AllWayStopRefusesRightOfWayLanelets) {
+  OsmText osm = crossing(OsmText::tag("type", "stop_line"));
+  osm.lanelet(10, 111, 110).lanelet(20, 121, 120).lanelet(30, 141, 140);
+  osm.relation(
+      51, OsmText::member("relation", 10, "right_of_way") + OsmText::member("relation", 20, "yield") +
+              OsmText::member("relation", 30, "yield") + OsmText::tag("subtype", "all_way_stop") +
+              OsmText::tag("type", "regulatory_element"));
+  const Map map = parseOsmMap(osm.str(), "inline.osm");
+  EXPECT_TRUE(laneById(map, 10).rules.empty());
+  EXPECT_MESSAGE(map.diagnostics().warnings, "inline.osm: regulatory element 51", "lanelet 10",
+                 "right_of_way", "takes no part");
+  // Without ref_lines every yield lanelet stops at its end (Lanelet2's AllWayStop).
+  for (const LaneId id : {20, 30}) {
+    const Lane& lane = laneById(map, id);
+    const LaneRule* rule = findRule(lane, 51);
+    ASSERT_NE(rule, nullptr) << id;
+    EXPECT_EQ(rule->kind, RuleKind::AllWayStop);
+    ASSERT_TRUE(rule->stop_s_m.has_value()) << id;
+    EXPECT_NEAR(*rule->stop_s_m, lane.length() - 0.5, 1e-6) << id;
+    ASSERT_EQ(lane.stop_lines.size(), 1u) << id;
+    EXPECT_TRUE(lane.stop_lines[0].must_stop) << id;
+  }
+}
+
+TEST(OsmParse, FallbackRightOfWayGivesNoMandatoryStop) {
+  OsmText osm = crossing(OsmText::tag("type", "stop_line"));
+  osm.lanelet(10, 111, 110).lanelet(20, 121, 120);
+  osm.relation(50, OsmText::member("way", 130, "ref_line") +
+                       OsmText::member("relation", 10, "right_of_way") +
+                       OsmText::member("relation", 20, "yield") + OsmText::tag("fallback", "yes") +
+                       OsmText::tag("subtype", "right_of_way") +
+                       OsmText::tag("type", "regulatory_element"));
+  const Map map = parseOsmMap(osm.str(), "inline.osm");
+  const Lane& yielding = laneById(map, 20);
+  ASSERT_NE(findRule(yielding, 50), nullptr);
+  EXPECT_EQ(findRule(yielding, 50)->role, RuleRole::Yield) << "the roles still hold";
+  ASSERT_EQ(yielding.stop_lines.size(), 1u);
+  EXPECT_EQ(yielding.stop_lines[0].source_id, 130);
+  EXPECT_FALSE(yielding.stop_lines[0].must_stop) << "drawn as a stop line, but only a fallback";
+}
+
+TEST(OsmParse, RightOfWayWithoutRefLineYieldsAtTheEndOfTheYieldLanelet) {
+  OsmText osm = crossing("");
+  osm.lanelet(10, 111, 110).lanelet(20, 121, 120);
+  osm.relation(50, OsmText::member("relation", 10, "right_of_way") +
+                       OsmText::member("relation", 20, "yield") +
+                       OsmText::tag("subtype", "right_of_way") +
+                       OsmText::tag("type", "regulatory_element"));
+  const Map map = parseOsmMap(osm.str(), "inline.osm");
+  const Lane& yielding = laneById(map, 20);
+  ASSERT_EQ(yielding.stop_lines.size(), 1u);
+  EXPECT_NEAR(yielding.stop_lines[0].s_m, yielding.length() - 0.5, 1e-6);
+  EXPECT_FALSE(yielding.stop_lines[0].must_stop) << "a yield line, not a stop";
+  EXPECT_TRUE(laneById(map, 10).stop_lines.empty()) << "the right_of_way lanelet gets no line";
 }
 
 TEST(OsmParse, UnsupportedRegulatoryElementsAreSummarisedInOneWarning) {
@@ -513,19 +661,25 @@ TEST(OsmParse, UnsupportedRegulatoryElementsAreSummarisedInOneWarning) {
   const Map map = parseOsmMap(osm.str(), "inline.osm");
   EXPECT_TRUE(laneById(map, 1).rules.empty());
   EXPECT_MESSAGE(map.diagnostics().warnings, "inline.osm", "ignored 3", "detection_area 1",
-                 "traffic_sign 2");
+                 "traffic_sign (no sign type) 2");
 }
 
-TEST(OsmParse, StopLineWithoutARuleIsAttachedToTheLanesItCrosses) {
+TEST(OsmParse, StopLineThatNoRuleReferencesIsAPlainMarkingWarnedAboutOnce) {
   OsmText osm = twoLaneletsInARow();
   osm.way(70, {{5, -0.5}, {5, 4}}, OsmText::tag("type", "stop_line"));
+  osm.way(71, {{15, -0.5}, {15, 4}}, OsmText::tag("type", "stop_line"));
   const Map map = parseOsmMap(osm.str(), "inline.osm");
-  const Lane& lane = laneById(map, 1);
-  ASSERT_EQ(lane.stop_lines.size(), 1u);
-  EXPECT_EQ(lane.stop_lines[0].source_id, 70);
-  EXPECT_TRUE(lane.stop_lines[0].must_stop);
-  EXPECT_NEAR(lane.stop_lines[0].s_m, 5.0, 1e-6);
+  EXPECT_TRUE(laneById(map, 1).stop_lines.empty()) << "a line without a rule gives no stop";
   EXPECT_TRUE(laneById(map, 2).stop_lines.empty());
+  ASSERT_EQ(map.plainStopLines().size(), 2u);
+  EXPECT_EQ(map.plainStopLines()[0].source_id, 70);
+  EXPECT_EQ(map.plainStopLines()[1].source_id, 71);
+  EXPECT_EQ(map.plainStopLines()[0].line.size(), 2u);
+  const auto& warnings = map.diagnostics().warnings;
+  EXPECT_EQ(std::count_if(warnings.begin(), warnings.end(),
+                          [](const std::string& m) { return m.find("plain marking") != m.npos; }),
+            1);
+  EXPECT_MESSAGE(warnings, "inline.osm: 2 stop line(s)", "plain markings", "ways 70, 71");
 }
 
 TEST(OsmParse, BoundSplitIntoSeveralWaysIsJoinedAtSharedNodes) {
@@ -906,6 +1060,8 @@ TEST(OsmSharedMaps, Ep0Rules) {
   }
   // Lanes outside the rules have none, apart from the speed limit.
   EXPECT_TRUE(laneById(map, 30000).rules.empty());
+  // All five stop_line ways are ref_lines of its elements: none is a plain marking.
+  EXPECT_TRUE(map.plainStopLines().empty());
 }
 
 TEST(OsmSharedMaps, FtRules) {
@@ -932,17 +1088,21 @@ TEST(OsmSharedMaps, FtRules) {
   for (const Lane& l : map.lanes()) EXPECT_NEAR(l.speed_limit_mps, 25 * 0.44704, 1e-9) << l.id;
 }
 
-TEST(OsmSharedMaps, VaHasNoRulesButFreeStopLines) {
+TEST(OsmSharedMaps, VaHasNoRulesAndItsStopLinesArePlainMarkings) {
   INTERPLAY_REQUIRE_SHARED_DATA();
   const Map map = loadShared("interaction/maps/original/TC_BGR_Intersection_VA.osm");
-  std::size_t stop_lines = 0;
   for (const Lane& lane : map.lanes()) {
     EXPECT_TRUE(lane.rules.empty()) << lane.id;
     EXPECT_FALSE(lane.speed_limit_from_map) << lane.id;
-    stop_lines += lane.stop_lines.size();
-    for (const StopLine& line : lane.stop_lines) EXPECT_TRUE(line.must_stop);
+    EXPECT_TRUE(lane.stop_lines.empty()) << lane.id << ": no regulatory element, so no stop";
   }
-  EXPECT_GT(stop_lines, 0u);
+  // Its five stop_line ways, referenced by no element, warned about in one message.
+  EXPECT_EQ(map.plainStopLines().size(), 5u);
+  const auto& warnings = map.diagnostics().warnings;
+  EXPECT_EQ(std::count_if(warnings.begin(), warnings.end(),
+                          [](const std::string& m) { return m.find("plain markings") != m.npos; }),
+            1);
+  EXPECT_MESSAGE(warnings, "TC_BGR_Intersection_VA.osm: 5 stop line(s)", "plain markings");
 }
 
 TEST(OsmSharedMaps, MappingExampleRules) {
@@ -953,6 +1113,17 @@ TEST(OsmSharedMaps, MappingExampleRules) {
   EXPECT_EQ(light->kind, RuleKind::TrafficLight);
   EXPECT_EQ(light->role, RuleRole::Yield);
   EXPECT_TRUE(light->stop_s_m.has_value());
+  // Line 43584 is the ref_line of the light 45226 and of the fallback right_of_way 45230: neither
+  // makes it a mandatory stop (unknown signal state; a fallback holds only when the light is out).
+  std::size_t lines_43584 = 0;
+  for (const StopLine& line : laneById(map, 45014).stop_lines)
+    if (line.source_id == 43584) {
+      ++lines_43584;
+      EXPECT_FALSE(line.must_stop);
+    }
+  EXPECT_GT(lines_43584, 0u);
+  // 28 stop_line ways, 4 of them ref_lines of the lights and right_of_way elements.
+  EXPECT_EQ(map.plainStopLines().size(), 24u);
   const LaneRule* yield = findRule(laneById(map, 45014), 45230);
   ASSERT_NE(yield, nullptr);
   EXPECT_EQ(yield->role, RuleRole::Yield);

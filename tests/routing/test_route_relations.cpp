@@ -192,6 +192,19 @@ TEST(RouteRelations, YieldAgainstAnUnregulatedLaneLoses) {
   EXPECT_EQ(c.rule_id, 60);
 }
 
+TEST(RouteRelations, StopSignAgainstAnUnregulatedLaneLosesAndTwoStopSignsAreNegotiated) {
+  const LaneRuleSpec sign{90, RuleKind::StopSign, RuleRole::Yield, {}, 0, std::nullopt};
+  const ConflictArea c = onlyConflict(crossing(DefaultRightOfWay::RightBeforeLeft, {sign}, {}));
+  EXPECT_EQ(c.priority, ConflictPriority::B);
+  EXPECT_EQ(c.source, PrioritySource::MapRule);
+  EXPECT_EQ(c.rule_id, 90);
+  // Two stop-sign approaches (a two-way stop seen from both stopped sides): the map's default.
+  const LaneRuleSpec other{91, RuleKind::StopSign, RuleRole::Yield, {}, 0, std::nullopt};
+  const ConflictArea both = onlyConflict(crossing(DefaultRightOfWay::FirstComeFirstServed, {sign}, {other}));
+  EXPECT_EQ(both.priority, ConflictPriority::None);
+  EXPECT_EQ(both.source, PrioritySource::Default);
+}
+
 TEST(RouteRelations, SharedRightOfWayElementDecides) {
   const LaneRuleSpec pri{70, RuleKind::RightOfWay, RuleRole::Priority, {}, 0, std::nullopt};
   const LaneRuleSpec yld{70, RuleKind::RightOfWay, RuleRole::Yield, {}, 0, std::nullopt};

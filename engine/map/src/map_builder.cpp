@@ -165,6 +165,7 @@ std::pair<Vec2, Vec2> crossSection(const Lane& lane, double s, double inset_m) {
 }
 
 constexpr double kInset_m = 0.1;
+constexpr double kEndLineOffset_m = 0.5;  // a rule's line without geometry: this far before the lane end
 constexpr double kEndInset_m = 0.05;
 
 bool sectionTouches(const Lane& a, double s, const Lane& b) {
@@ -214,6 +215,7 @@ MapBuilder::MapBuilder(std::string source, MapBuildOptions options)
 
 void MapBuilder::addLane(LaneSpec lane) { specs_.push_back(std::move(lane)); }
 void MapBuilder::addStopLine(StopLineSpec line) { free_stop_lines_.push_back(std::move(line)); }
+void MapBuilder::addPlainStopLine(PlainStopLine line) { plain_stop_lines_.push_back(std::move(line)); }
 void MapBuilder::warn(std::string message) { diagnostics_.warnings.push_back(std::move(message)); }
 void MapBuilder::error(std::string message) { diagnostics_.errors.push_back(std::move(message)); }
 
@@ -322,14 +324,19 @@ Map MapBuilder::build() {
     const double reach = lane.widthAt(lane.length()) + 3.0;
     for (const LaneRuleSpec& rs : kept[i]->rules) {
       LaneRule rule{rs.source_id, rs.kind, rs.role, std::nullopt};
-      if (!rs.stop_line.empty()) {
+      const bool must_stop =
+          rs.must_stop.value_or(rs.kind == RuleKind::AllWayStop || rs.kind == RuleKind::StopSign);
+      if (rs.stop_line.empty() && rs.line_at_end) {
+        rule.stop_s_m = std::max(0.0, lane.length() - kEndLineOffset_m);
+        lane.stop_lines.push_back({*rule.stop_s_m, rs.source_id, must_stop});
+      } else if (!rs.stop_line.empty()) {
         rule.stop_s_m = placeLine(lane, rs.stop_line, reach);
         if (!rule.stop_s_m)
           warn(laneName(*kept[i]) + ": stop line of rule " + std::to_string(rs.source_id) +
                " lies away from the lane; rule kept without a stop position");
         else
           lane.stop_lines.push_back({*rule.stop_s_m, rs.stop_line_id != 0 ? rs.stop_line_id : rs.source_id,
-                                     rs.must_stop.value_or(rs.kind != RuleKind::RightOfWay)});
+                                     must_stop});
       }
       lane.rules.push_back(rule);
     }
@@ -391,6 +398,9 @@ Map MapBuilder::build() {
     }
   }
 
+  std::sort(plain_stop_lines_.begin(), plain_stop_lines_.end(),
+            [](const PlainStopLine& x, const PlainStopLine& y) { return x.source_id < y.source_id; });
+  map.plain_stop_lines_ = std::move(plain_stop_lines_);
   for (const Lane& lane : lanes) map.bounds_.extend(lane.centerline.bounds());
   map.diagnostics_ = std::move(diagnostics_);
   return map;

@@ -188,7 +188,7 @@ Map OsmParser::parse(const std::string& text) {
   readRelations(relation_elements);
   readLanelets();
   applyRegulatoryElements();
-  addFreeStopLines();
+  addPlainStopLines();
   return finish();
 }
 

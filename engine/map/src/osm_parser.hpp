@@ -58,9 +58,9 @@ struct Lanelet {
   std::vector<std::int64_t> element_refs;  // regulatory_element members, deduplicated
 };
 
-/// Whether a rule's line means a full stop: the builder's default for the rule kind, or (for
-/// right_of_way) whether the line is drawn as a stop line.
-enum class StopKind { KindDefault, IfDrawnAsStopLine };
+/// Whether a rule's line means a full stop: the builder's default for the rule kind, (for
+/// right_of_way) whether the line is drawn as a stop line, or never (a `fallback=yes` element).
+enum class StopKind { KindDefault, IfDrawnAsStopLine, Never };
 
 /// A candidate ref line of a rule, by way id.
 struct RefLine {
@@ -76,6 +76,8 @@ std::optional<double> parseNumber(std::string_view text);
 std::optional<double> parseSpeedMps(std::string_view text);
 std::optional<std::string_view> findTag(const Tags& tags, std::string_view key);
 std::string countsText(const std::map<std::string, int>& counts);
+/// Whether a traffic sign type names a stop sign (osm_regulatory.cpp).
+bool isStopSign(std::string_view sign_type);
 
 class OsmParser {
  public:
@@ -113,9 +115,12 @@ class OsmParser {
   void applyRightOfWay(const Relation& element, bool all_way_stop,
                        const std::vector<std::int64_t>& referencing);
   void applyTrafficLight(const Relation& element, const std::vector<std::int64_t>& referencing);
+  std::string signType(const Relation& element) const;
+  /// Applies a stop sign; false when the element's sign is not a stop sign (left to the caller).
+  bool applyTrafficSign(const Relation& element, const std::vector<std::int64_t>& referencing);
   void applySpeedLimit(const Relation& element, const std::vector<std::int64_t>& referencing);
   void applyRegulatoryElements();
-  void addFreeStopLines();
+  void addPlainStopLines();
 
   // osm_loader.cpp: hands the lanes to the builder.
   Map finish();

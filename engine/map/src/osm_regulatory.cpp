@@ -1,9 +1,11 @@
-// The regulatory elements: right_of_way, all_way_stop, traffic_light and speed_limit, their ref
-// lines fitted to the lanelets they govern, and the stop lines no rule uses.
+// The regulatory elements: right_of_way, all_way_stop, traffic_light, traffic_sign (stop signs) and
+// speed_limit, their ref lines fitted to the lanelets they govern, and the stop lines no rule uses
+// (plain markings). The decisions are in docs/model.md ("Rules from a Lanelet2 map").
 
 #include "osm_parser.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 
@@ -43,6 +45,15 @@ double lineLineDistance(const std::vector<Vec2>& a, const std::vector<Vec2>& b) 
 }
 
 }  // namespace
+
+bool isStopSign(std::string_view sign_type) {
+  std::string lower;
+  for (const char c : sign_type)
+    if (!std::isspace(static_cast<unsigned char>(c)))
+      lower.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
+  // Autoware's subtype, the plain word, the US (MUTCD R1-1) and German (Zeichen 206) sign codes.
+  return lower == "stop_sign" || lower == "stop" || lower == "usr1-1" || lower == "de206";
+}
 
 /// Ref lines of an element that are usable ways; warns about the others.
 std::vector<RefLine> OsmParser::refLines(const Relation& element) {
@@ -113,11 +124,15 @@ void OsmParser::addRule(Lanelet& lanelet, std::int64_t element_id, RuleKind kind
     rule.source_id = element_id;
     rule.kind = kind;
     rule.role = role;
+    if (stop_kind == StopKind::Never) rule.must_stop = false;
     if (chosen) {
       rule.stop_line = chosen->way->points;
       rule.stop_line_id = chosen->way_id;
       if (stop_kind == StopKind::IfDrawnAsStopLine)
         rule.must_stop = chosen->way->type == "stop_line";
+    } else {
+      // Lanelet2: a rule without a ref_line (of this lanelet) has its line at the lanelet's end.
+      rule.line_at_end = role == RuleRole::Yield;
     }
     spec.rules.push_back(std::move(rule));
   }
@@ -145,6 +160,14 @@ void OsmParser::applyRightOfWay(const Relation& element, bool all_way_stop,
     Lanelet* lanelet = member.type == "relation" ? findLanelet(member.ref) : nullptr;
     if (!lanelet) {
       warnMissingLanelet(element, member.ref, member.role);
+      continue;
+    }
+    if (all_way_stop && role == RuleRole::Priority) {
+      // Lanelet2 refuses an all_way_stop with right_of_way lanelets: every lanelet of it yields.
+      builder_.warn(at("regulatory element", element.id) + "lanelet " +
+                    std::to_string(member.ref) +
+                    " has the role right_of_way, which an all_way_stop cannot have; the lanelet "
+                    "takes no part in it");
       continue;
     }
     const bool listed = std::any_of(members.begin(), members.end(),
@@ -176,7 +199,12 @@ void OsmParser::applyRightOfWay(const Relation& element, bool all_way_stop,
                   std::to_string(yield_members) +
                   " yield lanelet(s), expected one each; lines matched by proximity");
   // Simple, documented rule: a right_of_way line is a full stop when it is drawn as a stop line.
-  const StopKind stop_kind = all_way_stop ? StopKind::KindDefault : StopKind::IfDrawnAsStopLine;
+  // A fallback element holds only when its primary rule (the lights) is out of order, which the
+  // map cannot know: its lines are yield lines, never mandatory stops.
+  const bool fallback = findTag(element.tags, "fallback") == std::string_view("yes");
+  const StopKind stop_kind = fallback       ? StopKind::Never
+                             : all_way_stop ? StopKind::KindDefault
+                                            : StopKind::IfDrawnAsStopLine;
   for (const auto& [lanelet, role] : members) {
     if (role == RuleRole::Priority) {
       addRule(*lanelet, element.id, kind, role, {}, stop_kind);
@@ -204,6 +232,33 @@ void OsmParser::applyTrafficLight(const Relation& element, const std::vector<std
   for (const std::int64_t id : referencing)
     addRule(*findLanelet(id), element.id, RuleKind::TrafficLight, RuleRole::Yield, lines,
             StopKind::KindDefault);
+}
+
+/// The sign of a traffic_sign element as Lanelet2 reads it: the subtype of its first `refers`
+/// way, else its `sign_type` tag. Empty when it has neither.
+std::string OsmParser::signType(const Relation& element) const {
+  for (const Member& member : element.members) {
+    if (member.role != "refers" || member.type != "way") continue;
+    const auto way = ways_.find(member.ref);
+    if (way != ways_.end() && !way->second.subtype.empty()) return std::string(way->second.subtype);
+    break;
+  }
+  return std::string(findTag(element.tags, "sign_type").value_or(""));
+}
+
+bool OsmParser::applyTrafficSign(const Relation& element, const std::vector<std::int64_t>& referencing) {
+  const std::string sign = signType(element);
+  if (!isStopSign(sign)) return false;
+  if (referencing.empty()) {
+    builder_.warn(at("traffic_sign element", element.id) + "stop sign " + sign +
+                  " is referenced by no lanelet; ignored");
+    return true;
+  }
+  const std::vector<RefLine> lines = refLines(element);
+  for (const std::int64_t id : referencing)
+    addRule(*findLanelet(id), element.id, RuleKind::StopSign, RuleRole::Yield, lines,
+            StopKind::KindDefault);
+  return true;
 }
 
 void OsmParser::applySpeedLimit(const Relation& element, const std::vector<std::int64_t>& referencing) {
@@ -276,7 +331,12 @@ void OsmParser::applyRegulatoryElements() {
       applyTrafficLight(element, lanes);
     else if (subtype == "speed_limit")
       applySpeedLimit(element, lanes);
-    else
+    else if (subtype == "traffic_sign") {
+      if (!applyTrafficSign(element, lanes)) {
+        const std::string sign = signType(element);
+        ++ignored["traffic_sign (" + (sign.empty() ? std::string("no sign type") : sign) + ")"];
+      }
+    } else
       ++ignored[std::string(subtype)];
   }
   if (!ignored.empty()) {
@@ -287,19 +347,21 @@ void OsmParser::applyRegulatoryElements() {
   }
 }
 
-void OsmParser::addFreeStopLines() {
+void OsmParser::addPlainStopLines() {
   std::vector<std::int64_t> ids;
   for (const auto& [id, way] : ways_)
     if (way.type == "stop_line" && used_lines_.count(id) == 0) ids.push_back(id);
+  if (ids.empty()) return;
   std::sort(ids.begin(), ids.end());  // deterministic order, whatever the hash map does
+  std::string listed;
   for (const std::int64_t id : ids) {
-    const Way& way = ways_.at(id);
-    if (way.points.size() < 2) {
-      builder_.warn(at("stop line way", id) + "fewer than two usable points; ignored");
-      continue;
-    }
-    builder_.addStopLine({id, way.points, true});
+    listed += (listed.empty() ? "" : ", ") + std::to_string(id);
+    builder_.addPlainStopLine({id, ways_.at(id).points});
   }
+  builder_.warn(source_ + ": " + std::to_string(ids.size()) +
+                " stop line(s) referenced by no supported regulatory element are plain markings "
+                "and give no stop (ways " +
+                listed + ")");
 }
 
 }  // namespace interplay::osm

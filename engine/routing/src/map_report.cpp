@@ -32,20 +32,23 @@ MapSummary summarizeMap(const Map& map, const RouteSearchOptions& routes) {
     if (lane.predecessors.empty()) ++s.entry_lanes;
     if (lane.successors.empty()) ++s.exit_lanes;
     if (!lane.rules.empty()) ++s.lanes_with_rules;
-    bool pri = false, yld = false, aws = false, tl = false;
+    bool pri = false, yld = false, aws = false, tl = false, ss = false;
     for (const LaneRule& r : lane.rules) {
       pri |= r.kind == RuleKind::RightOfWay && r.role == RuleRole::Priority;
       yld |= r.kind == RuleKind::RightOfWay && r.role == RuleRole::Yield;
       aws |= r.kind == RuleKind::AllWayStop;
       tl |= r.kind == RuleKind::TrafficLight;
+      ss |= r.kind == RuleKind::StopSign;
     }
     s.priority_lanes += pri;
     s.yield_lanes += yld;
     s.all_way_stop_lanes += aws;
     s.traffic_light_lanes += tl;
+    s.stop_sign_lanes += ss;
     s.stop_lines += lane.stop_lines.size();
     s.default_speed_limit_lanes += !lane.speed_limit_from_map;
   }
+  for (const PlainStopLine& line : map.plainStopLines()) s.plain_stop_lines.push_back(line.source_id);
   for (LaneIndex e : map.entryLanes()) {
     const RouteSet rs = searchRoutes(map, e, 0.0, routes);
     s.routes += rs.routes.size();
@@ -72,7 +75,9 @@ std::string toJson(const MapSummary& s, int indent) {
   j["yield_lanes"] = s.yield_lanes;
   j["all_way_stop_lanes"] = s.all_way_stop_lanes;
   j["traffic_light_lanes"] = s.traffic_light_lanes;
+  j["stop_sign_lanes"] = s.stop_sign_lanes;
   j["stop_lines"] = s.stop_lines;
+  j["plain_stop_lines"] = s.plain_stop_lines;
   j["default_speed_limit_lanes"] = s.default_speed_limit_lanes;
   j["total_length_m"] = s.total_length_m;
   j["load_ms"] = s.load_ms;
@@ -96,9 +101,16 @@ std::string toText(const MapSummary& s) {
   std::snprintf(buf, sizeof buf, "  routes           %zu from the entry lanes at l_H = %.0f m%s\n", s.routes,
                 s.route_horizon_m, s.routes_truncated ? " (truncated)" : "");
   os << buf;
-  std::snprintf(buf, sizeof buf, "  rules            %zu priority, %zu yield, %zu all-way-stop, %zu traffic-light lanes; %zu stop lines\n",
-                s.priority_lanes, s.yield_lanes, s.all_way_stop_lanes, s.traffic_light_lanes, s.stop_lines);
+  std::snprintf(buf, sizeof buf,
+                "  rules            %zu priority, %zu yield, %zu all-way-stop, %zu traffic-light, %zu stop-sign lanes; "
+                "%zu stop lines\n",
+                s.priority_lanes, s.yield_lanes, s.all_way_stop_lanes, s.traffic_light_lanes, s.stop_sign_lanes,
+                s.stop_lines);
   os << buf;
+  os << "  plain markings   " << s.plain_stop_lines.size() << " stop lines that no rule references (no stop)";
+  for (std::size_t i = 0; i < s.plain_stop_lines.size(); ++i)
+    os << (i == 0 ? ": " : ", ") << s.plain_stop_lines[i];
+  os << "\n";
   std::snprintf(buf, sizeof buf, "  speed limits     %zu lanes use the default\n", s.default_speed_limit_lanes);
   os << buf;
   std::snprintf(buf, sizeof buf, "  extent           x %.1f .. %.1f, y %.1f .. %.1f m\n", s.bounds.min.x(),

@@ -83,8 +83,12 @@ void decidePriority(const Map& map, const Route& a, const Route& b, ConflictArea
       }
     }
   // A yield or stop obligation against an unregulated lane (or a priority lane) loses.
-  const bool a_yields = hasRole(ra, RuleRole::Yield) || hasKind(ra, RuleKind::AllWayStop);
-  const bool b_yields = hasRole(rb, RuleRole::Yield) || hasKind(rb, RuleKind::AllWayStop);
+  const auto obliged = [](std::span<const LaneRule> rules) {
+    return hasRole(rules, RuleRole::Yield) || hasKind(rules, RuleKind::AllWayStop) ||
+           hasKind(rules, RuleKind::StopSign);
+  };
+  const bool a_yields = obliged(ra);
+  const bool b_yields = obliged(rb);
   const bool a_priority = hasRole(ra, RuleRole::Priority);
   const bool b_priority = hasRole(rb, RuleRole::Priority);
   if (a_yields != b_yields && !(a_yields && a_priority) && !(b_yields && b_priority)) {

@@ -25,6 +25,7 @@ enum class RuleKind {
   RightOfWay,    ///< Lanelet2 `right_of_way`: yield lanes give way to right-of-way lanes
   AllWayStop,    ///< Lanelet2 `all_way_stop`: every lane stops, then first come first served
   TrafficLight,  ///< signalised; the signal state is unknown to the map
+  StopSign,      ///< a stop sign (Lanelet2 `traffic_sign` naming one): stop, then give way
 };
 
 /// A lane's role in a rule.
@@ -43,6 +44,12 @@ struct StopLine {
   double s_m = 0.0;            ///< arc length along the lane's centreline
   std::int64_t source_id = 0;  ///< id of the line in the source file (OSM way id)
   bool must_stop = true;       ///< true: full stop required; false: yield line
+};
+
+/// A stop line of the source that no rule references: a road marking without a rule of its own.
+struct PlainStopLine {
+  std::int64_t source_id = 0;  ///< id of the line in the source file (OSM way id)
+  std::vector<Vec2> line;
 };
 
 /// What to do at a conflict between two lanes when the map has no rule for it.
@@ -122,6 +129,8 @@ class Map {
   DefaultRightOfWay defaultRightOfWay() const { return default_rule_; }
   const MapDiagnostics& diagnostics() const { return diagnostics_; }
   const Box2& bounds() const { return bounds_; }
+  /// Stop lines that no regulatory element references, by source id: markings that give no stop.
+  std::span<const PlainStopLine> plainStopLines() const { return plain_stop_lines_; }
 
  private:
   friend class MapBuilder;
@@ -133,6 +142,7 @@ class Map {
   DefaultRightOfWay default_rule_ = DefaultRightOfWay::FirstComeFirstServed;
   MapDiagnostics diagnostics_;
   Box2 bounds_;
+  std::vector<PlainStopLine> plain_stop_lines_;
 };
 
 }  // namespace interplay

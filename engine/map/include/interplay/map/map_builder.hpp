@@ -18,9 +18,13 @@ struct LaneRuleSpec {
   RuleRole role = RuleRole::Yield;
   std::vector<Vec2> stop_line;  ///< the rule's ref/stop line, empty when it has none
   std::int64_t stop_line_id = 0;  ///< source id of that line (OSM way id); 0 = the rule's own id
-  /// Whether the line demands a full stop; unset: true for AllWayStop and TrafficLight, false for
-  /// RightOfWay (a yield line).
+  /// Whether the line demands a full stop; unset: true for AllWayStop and StopSign, false for
+  /// RightOfWay (a yield line) and TrafficLight (the signal state is unknown, so the line is where
+  /// a vehicle waits when it has to, not a stop every time).
   std::optional<bool> must_stop;
+  /// Without a stop_line: whether the line lies at the lane's end (0.5 m before it, across the lane),
+  /// as Lanelet2 places the line of a rule that has no ref_line.
+  bool line_at_end = false;
 };
 
 /// A stop or yield line across a lane, as geometry.
@@ -72,6 +76,9 @@ class MapBuilder {
   /// Adds a stop or yield line that no rule names; build() attaches it to every lane whose
   /// centreline it crosses, and warns when it crosses none.
   void addStopLine(StopLineSpec line);
+  /// Records a stop line that no rule references: it becomes a marking (Map::plainStopLines) and
+  /// gives no lane a stop.
+  void addPlainStopLine(PlainStopLine line);
   /// Records a loader's own warning or error so that it reaches the map's diagnostics.
   void warn(std::string message);
   void error(std::string message);
@@ -84,6 +91,7 @@ class MapBuilder {
   MapBuildOptions options_;
   std::vector<LaneSpec> specs_;
   std::vector<StopLineSpec> free_stop_lines_;
+  std::vector<PlainStopLine> plain_stop_lines_;
   MapDiagnostics diagnostics_;
 };
 

@@ -5,7 +5,9 @@
 #include "interplay/routing/route_search.hpp"
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace interplay {
 
@@ -26,7 +28,9 @@ struct MapSummary {
   std::size_t yield_lanes = 0;
   std::size_t all_way_stop_lanes = 0;
   std::size_t traffic_light_lanes = 0;
-  std::size_t stop_lines = 0;
+  std::size_t stop_sign_lanes = 0;
+  std::size_t stop_lines = 0;         ///< stop and yield lines on lanes, from rules
+  std::vector<std::int64_t> plain_stop_lines;  ///< source ids of stop lines no rule references
   std::size_t default_speed_limit_lanes = 0;
   double total_length_m = 0.0;
   double route_horizon_m = 0.0;
