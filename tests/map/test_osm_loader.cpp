@@ -582,6 +582,13 @@ TEST(OsmParse, StopSignNamedBySignCodeOrSignTypeTag) {
   ASSERT_EQ(lane.stop_lines.size(), 1u);
   EXPECT_TRUE(lane.stop_lines[0].must_stop);
   EXPECT_EQ(map.plainStopLines().size(), 2u);
+  // A national code on the sign and the kind in sign_type: still a stop sign.
+  const OsmText both = stopSignCrossing(
+      OsmText::tag("subtype", "jp330") + OsmText::tag("type", "traffic_sign"),
+      OsmText::tag("sign_type", "stop_sign"), true);
+  rule = findRule(laneById(parseOsmMap(both.str(), "jp.osm"), 20), 60);
+  ASSERT_NE(rule, nullptr);
+  EXPECT_EQ(rule->kind, RuleKind::StopSign);
 }
 
 TEST(OsmParse, TrafficSignThatIsNotAStopSignIsIgnored) {

@@ -247,8 +247,11 @@ std::string OsmParser::signType(const Relation& element) const {
 }
 
 bool OsmParser::applyTrafficSign(const Relation& element, const std::vector<std::int64_t>& referencing) {
+  // Lanelet2 reads the sign's subtype first; some writers put the kind only in sign_type (and a
+  // national code on the sign), so either naming a stop sign makes one.
   const std::string sign = signType(element);
-  if (!isStopSign(sign)) return false;
+  const std::string_view sign_type = findTag(element.tags, "sign_type").value_or("");
+  if (!isStopSign(sign) && !isStopSign(sign_type)) return false;
   if (referencing.empty()) {
     builder_.warn(at("traffic_sign element", element.id) + "stop sign " + sign +
                   " is referenced by no lanelet; ignored");
