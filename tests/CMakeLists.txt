@@ -60,6 +60,7 @@ interplay_test_suite(eval USES eval sim SOURCES
   test_metrics.cpp
   test_tracks.cpp
   test_evaluation.cpp
+  test_breakdown.cpp
   test_view_data.cpp)
 interplay_test_suite(sim USES sim SOURCES
   test_simulator.cpp

@@ -157,7 +157,10 @@ CLI::App* addEvalCommand(CLI::App& app, EvalCommand& cmd) {
   eval->add_option("--view", cmd.view,
                    "Write the replay page of every file (as `interplay view`: DIR/NAME.html for NAME.csv, every model, the\n"
                    "longest horizon) into this folder (created if missing)");
-  eval->add_flag("--force", cmd.force, "Overwrite the --json, --predictions and --view files if they exist");
+  eval->add_option("--breakdown", cmd.breakdown,
+                   "Write one CSV row per sample and model (speed, acceleration, errors along/across the true heading,\n"
+                   "route correctness, binding influence) to this file; the JSON report gets its summary");
+  eval->add_flag("--force", cmd.force, "Overwrite the --json, --predictions, --breakdown and --view files if they exist");
   return eval;
 }
 
@@ -171,7 +174,7 @@ int runEval(const EvalCommand& cmd) {
     if (cmd.map.empty() || cmd.tracks.empty()) throw InputError("eval needs --map and --tracks, or --dataset and --scenario");
     if (!cmd.files.empty() || !cmd.scenario.empty()) throw InputError("--scenario and --files need --dataset");
   }
-  for (const std::string& out : {cmd.json, cmd.predictions})
+  for (const std::string& out : {cmd.json, cmd.predictions, cmd.breakdown})
     if (!out.empty() && !cmd.force && fs::exists(out))
       throw InputError(out + ": exists; not overwritten (pass --force to replace it)");
   std::vector<std::string> pages;
@@ -192,6 +195,7 @@ int runEval(const EvalCommand& cmd) {
   }
   std::ostringstream interpret;
   if (!cmd.predictions.empty()) options.interpret_csv = &interpret;
+  options.breakdown = !cmd.breakdown.empty();
   if (cmd.progress) options.progress = replayProgressBar();
   EvalReport report = pages.empty() ? evaluate(map, files, options)
                                     : evaluateWithPages(map, files, options, evalViewOptions(options, map_path), pages);
@@ -207,6 +211,10 @@ int runEval(const EvalCommand& cmd) {
   if (!cmd.predictions.empty()) {
     writeFileOnce(cmd.predictions, interpret.str(), true);
     std::cout << "wrote " << cmd.predictions << "\n";
+  }
+  if (!cmd.breakdown.empty()) {
+    writeFileOnce(cmd.breakdown, breakdownCsv(report.breakdown, report.horizons_s), true);
+    std::cout << "wrote " << cmd.breakdown << " (" << report.breakdown.size() << " rows)\n";
   }
   printWrittenPages(pages);
   return 0;

@@ -31,6 +31,7 @@ struct EvalCommand {
   std::string config;
   std::string preset;
   std::string json, predictions;
+  std::string breakdown;      // CSV of one row per sample and model (empty: none)
   std::string view;           // folder for one replay page per file (empty: none)
   std::size_t max_combinations = 64;
   double max_seconds = 0.0;   // evaluate only the first seconds of every file (0: all)

@@ -78,6 +78,27 @@ check "eval of a broken track file exits non-zero" test $? -ne 0
 check "eval error names file and line" grep -q "short.csv:2: 6 fields" "$tmp/err.txt"
 check "eval error is one line" test "$(wc -l < "$tmp/err.txt")" -eq 1
 
+# eval --breakdown on a synthetic scene (tests/tools/synthetic_scene.sh): one row per sample and model.
+. "$(dirname "$0")/synthetic_scene.sh"
+write_synthetic_scene "$tmp/scene.csv"
+check "eval help lists --breakdown" grep -q -- "--breakdown" "$tmp/help.txt"
+"$bin" eval --map builtin:intersection4 --tracks "$tmp/scene.csv" --models interactive,cv --particles 100 \
+    --breakdown "$tmp/rows.csv" --json "$tmp/bd.json" --no-progress > "$tmp/out.txt" 2> "$tmp/err.txt"
+check "eval --breakdown exits 0" test $? -eq 0
+check "eval --breakdown header" grep -q "^file,model,track_id,t0_s,speed_mps,accel_mps2,speed_band," "$tmp/rows.csv"
+samples=$(grep -o '^  "samples": [0-9]*' "$tmp/bd.json" | grep -o '[0-9]*$')
+check "eval --breakdown has two rows per sample" test "$(($(wc -l < "$tmp/rows.csv") - 1))" -eq "$((2 * samples))"
+check "eval --breakdown says what it wrote" grep -q "wrote $tmp/rows.csv" "$tmp/out.txt"
+check "eval json has the breakdown summary" grep -q '"speed_band"' "$tmp/bd.json"
+check "eval prints the calibration line" grep -q "Route calibration (interactive" "$tmp/out.txt"
+"$bin" eval --map builtin:intersection4 --tracks "$tmp/scene.csv" --models cv --breakdown "$tmp/rows.csv" \
+    --no-progress > /dev/null 2> "$tmp/err.txt"
+check "eval does not overwrite its breakdown unasked" test $? -ne 0
+check "eval breakdown refusal names the file" grep -q "rows.csv: exists" "$tmp/err.txt"
+"$bin" eval --map builtin:intersection4 --tracks "$tmp/scene.csv" --models cv --breakdown "$tmp/rows.csv" \
+    --force --no-progress > /dev/null 2> "$tmp/err.txt"
+check "eval --force replaces the breakdown" test "$(cut -d, -f2 "$tmp/rows.csv" | sort -u | tr '\n' ' ')" = "cv model "
+
 # eval end to end on the shared TestScenarioForScripts sample, in dataset mode (skipped without it).
 shared="${INTERPLAY_SHARED_DATA:-$(dirname "$0")/../../shared/data}/interaction"
 if [ -d "$shared/tracks/TestScenarioForScripts" ]; then

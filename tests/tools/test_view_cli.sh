@@ -14,15 +14,9 @@ check() {  # check NAME CONDITION...
 }
 one_line() { test "$(wc -l < "$1")" -eq 1; }
 
-# A synthetic scene on the built-in 4-way intersection: one vehicle northbound on the minor road,
-# one eastbound on the main road, 8 s at 10 Hz.
-{
-  echo "track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width"
-  for f in $(seq 1 80); do
-    awk -v f="$f" 'BEGIN { t = f / 10; printf "1,%d,%d,car,1.75,%.3f,0,6,1.5708,4.5,1.8\n", f, f * 100, -50 + 6 * t;
-                             printf "2,%d,%d,car,%.3f,-1.75,8,0,0,4.5,1.8\n", f, f * 100, -60 + 8 * t }'
-  done
-} > "$tmp/scene.csv"
+# A synthetic scene on the built-in 4-way intersection (tests/tools/synthetic_scene.sh).
+. "$(dirname "$0")/synthetic_scene.sh"
+write_synthetic_scene "$tmp/scene.csv"
 
 "$bin" --help > "$tmp/help.txt"
 check "help lists view" grep -q "view" "$tmp/help.txt"

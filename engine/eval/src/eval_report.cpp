@@ -51,7 +51,53 @@ nlohmann::json metricJson(const MetricSet& m, const std::vector<double>& horizon
   j["nll"] = perHorizon(m.nll, horizons);
   j["route_kl"] = scene_model ? meanJson(m.route_kl) : nlohmann::json(nullptr);
   j["route_kl_samples"] = m.route_kl.n;
+  j["route_kl_uniform"] = scene_model ? meanJson(m.route_kl_uniform) : nlohmann::json(nullptr);
   return j;
+}
+
+nlohmann::json meanJson(const BreakdownGroup::Mean& m) {
+  return m.n ? nlohmann::json(m.sum / static_cast<double>(m.n)) : nlohmann::json(nullptr);
+}
+
+nlohmann::json perHorizon(const std::vector<BreakdownGroup::Mean>& stats, const std::vector<double>& horizons) {
+  nlohmann::json j = nlohmann::json::object();
+  for (std::size_t h = 0; h < horizons.size(); ++h) j[horizonKey(horizons[h])] = meanJson(stats[h]);
+  return j;
+}
+
+nlohmann::json groupsJson(const std::vector<std::pair<std::string, BreakdownGroup>>& groups,
+                          const std::vector<double>& horizons) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [key, g] : groups) {
+    nlohmann::json counts = nlohmann::json::object();
+    for (std::size_t h = 0; h < horizons.size(); ++h) counts[horizonKey(horizons[h])] = g.ml_fde[h].n;
+    j[key] = {{"samples", g.samples},
+              {"samples_at", counts},
+              {"ml_fde", perHorizon(g.ml_fde, horizons)},
+              {"along_mean", perHorizon(g.along, horizons)},
+              {"along_abs_mean", perHorizon(g.along_abs, horizons)},
+              {"across_abs_mean", perHorizon(g.across_abs, horizons)},
+              {"p_true_route_mean", meanJson(g.p_true_route)},
+              {"p_true_route_samples", g.p_true_route.n}};
+  }
+  return j;
+}
+
+nlohmann::json calibrationJson(const RouteCalibration& c) {
+  nlohmann::json bins = nlohmann::json::array();
+  const auto n = static_cast<double>(c.bins.size());
+  for (std::size_t b = 0; b < c.bins.size(); ++b) {
+    const RouteCalibration::Bin& bin = c.bins[b];
+    const double pairs = static_cast<double>(bin.pairs);
+    bins.push_back({{"p_from", static_cast<double>(b) / n},
+                    {"p_to", static_cast<double>(b + 1) / n},
+                    {"pairs", bin.pairs},
+                    {"driven", bin.driven},
+                    {"mean_p", bin.pairs ? nlohmann::json(bin.p_sum / pairs) : nlohmann::json(nullptr)},
+                    {"driven_fraction", bin.pairs ? nlohmann::json(static_cast<double>(bin.driven) / pairs)
+                                                  : nlohmann::json(nullptr)}});
+  }
+  return {{"pairs", c.pairs()}, {"bins", bins}};
 }
 
 std::string cell(const std::optional<double>& v, int precision = 2) {
@@ -71,6 +117,7 @@ std::string evalReportToJson(const EvalReport& r, int indent) {
     const bool scene = isSceneModel(m.name);
     j["models"][m.name] = {{"all", metricJson(m.all, r.horizons_s, scene)},
                            {"interacting", metricJson(m.interacting, r.horizons_s, scene)}};
+    if (scene) j["models"][m.name]["route_calibration"] = calibrationJson(m.route_calibration);
     nlohmann::json t = {{"update_ms_mean", meanJson(m.update_ms)}, {"predict_ms_mean", meanJson(m.predict_ms)},
                         {"predictions", m.predict_ms.n}};
     if (scene) {
@@ -96,6 +143,16 @@ std::string evalReportToJson(const EvalReport& r, int indent) {
   j["measurements_off_map"] = r.measurements_off_map;
   j["off_map_fraction"] = r.measurements ? static_cast<double>(r.measurements_off_map) / static_cast<double>(r.measurements) : 0.0;
   j["warnings"] = r.warnings;
+  if (!r.breakdown.empty()) {
+    std::vector<std::string> names;
+    for (const ModelReport& m : r.models) names.push_back(m.name);
+    nlohmann::json b = nlohmann::json::object();
+    for (const BreakdownSummary& s : summarizeBreakdown(r.breakdown, names, r.horizons_s.size()))
+      b[s.model] = {{"speed_band", groupsJson(s.speed_band, r.horizons_s)},
+                    {"binding_influence", groupsJson(s.binding_influence, r.horizons_s)},
+                    {"route", groupsJson(s.route, r.horizons_s)}};
+    j["breakdown"] = b;
+  }
   return j.dump(indent);
 }
 
@@ -107,7 +164,7 @@ std::string evalReportTable(const EvalReport& r) {
     out << "  model        ";
     for (double h : r.horizons_s) out << "  FDE@" << horizonKey(h) << "s";
     for (double h : r.horizons_s) out << " RMSE@" << horizonKey(h) << "s";
-    out << "  mADE6@3s mFDE6@3s  MR@3s  NLL@3s  routeKL\n";
+    out << "  mADE6@3s mFDE6@3s  MR@3s  NLL@3s  routeKL  uniformKL\n";
     for (const ModelReport& m : r.models) {
       const MetricSet& s = interacting ? m.interacting : m.all;
       char name[32];
@@ -127,6 +184,7 @@ std::string evalReportTable(const EvalReport& r) {
       col(h3 ? s.miss[*h3].mean() : std::nullopt, 7, 3);
       col(h3 ? s.nll[*h3].mean() : std::nullopt, 8);
       col(isSceneModel(m.name) ? s.route_kl.mean() : std::nullopt, 9, 3);
+      col(isSceneModel(m.name) ? s.route_kl_uniform.mean() : std::nullopt, 11, 3);
       out << "\n";
     }
     out << "\n";
@@ -142,6 +200,49 @@ std::string evalReportTable(const EvalReport& r) {
       << " unmatched, " << r.route_no_hypotheses << " off the map";
   if (r.sidecar_checked > 0) out << "; sidecar truth agrees on " << r.sidecar_agree << " of " << r.sidecar_checked;
   out << "\n";
+  for (const ModelReport& m : r.models) {
+    if (!isSceneModel(m.name)) continue;
+    out << "Route calibration (" << m.name << ", " << m.route_calibration.pairs()
+        << " sample-route pairs; bin of predicted P: mean P -> fraction driven, pairs):";
+    const auto n = static_cast<double>(m.route_calibration.bins.size());
+    for (std::size_t b = 0; b < m.route_calibration.bins.size(); ++b) {
+      const RouteCalibration::Bin& bin = m.route_calibration.bins[b];
+      if (bin.pairs == 0) continue;
+      const double pairs = static_cast<double>(bin.pairs);
+      out << " [" << cell(static_cast<double>(b) / n, 1) << "," << cell(static_cast<double>(b + 1) / n, 1)
+          << ") " << cell(bin.p_sum / pairs) << "->" << cell(static_cast<double>(bin.driven) / pairs) << " " << bin.pairs
+          << ";";
+    }
+    out << "\n";
+  }
+  if (!r.breakdown.empty() && !r.horizons_s.empty()) {
+    std::vector<std::string> names;
+    for (const ModelReport& m : r.models) names.push_back(m.name);
+    const std::vector<BreakdownSummary> summary = summarizeBreakdown(r.breakdown, names, r.horizons_s.size());
+    out << "By speed at t0 (samples; per model ML-FDE / mean along-track error at " << horizonKey(r.horizons_s.front())
+        << " s, m; + ahead of the truth)\n  band     samples";
+    for (const BreakdownSummary& s : summary) {
+      char name[32];
+      std::snprintf(name, sizeof name, " %15s", s.model.c_str());
+      out << name;
+    }
+    out << "\n";
+    for (std::size_t b = 0; b < summary.front().speed_band.size(); ++b) {
+      char head[48];
+      std::snprintf(head, sizeof head, "  %-8s %7zu", summary.front().speed_band[b].first.c_str(),
+                    summary.front().speed_band[b].second.samples);
+      out << head;
+      for (const BreakdownSummary& s : summary) {
+        const BreakdownGroup& g = s.speed_band[b].second;
+        auto mean = [](const BreakdownGroup::Mean& m) {
+          return m.n ? std::optional<double>(m.sum / static_cast<double>(m.n)) : std::nullopt;
+        };
+        const std::string c = cell(mean(g.ml_fde[0])) + " / " + cell(mean(g.along[0]));
+        out << std::string(static_cast<std::size_t>(std::max<int>(1, 16 - static_cast<int>(c.size()))), ' ') << c;
+      }
+      out << "\n";
+    }
+  }
   out << "Measurements: " << r.measurements << " (" << r.measurements_off_map << " off the map's lanes); " << r.vehicle_tracks
       << " vehicle tracks, " << r.pedestrian_tracks << " pedestrian/bicycle tracks ignored; wall time " << cell(r.wall_s, 1)
       << " s\n";

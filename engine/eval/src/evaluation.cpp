@@ -298,6 +298,14 @@ EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>
                             " at " + horizonKey(t) + " s (internal error)");
               addSample(mr.all, *pred, truth[s.track_index], t, options.horizons_s);
               if (s.interacting) addSample(mr.interacting, *pred, truth[s.track_index], t, options.horizons_s);
+              BreakdownRow* row = nullptr;  // this sample's, while it is the last one
+              if (options.breakdown) {
+                report.breakdown.push_back(breakdownRow(*pred, truth[s.track_index], t, options.horizons_s));
+                row = &report.breakdown.back();
+                row->file = file.path;
+                row->model = mr.name;
+                row->interacting = s.interacting;
+              }
               if (!scene) continue;
               // Route KL against the hypotheses the vehicle actually drives through.
               const std::vector<Route>& hyps = scene->filter().routes(s.track->id);
@@ -339,6 +347,11 @@ EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>
               const double kl = -std::log(std::max(p_true, 1e-3));
               mr.all.route_kl.add(kl);
               if (s.interacting) mr.interacting.route_kl.add(kl);
+              const double uniform_kl = uniformRouteKl(match.consistent.size(), hyps.size());
+              mr.all.route_kl_uniform.add(uniform_kl);
+              if (s.interacting) mr.interacting.route_kl_uniform.add(uniform_kl);
+              mr.route_calibration.add(intent->routes, match.consistent);
+              if (row) setRouteFields(*row, *pred, intent->routes, match.consistent);
             }
             if (options.interpret_csv && mr.name == interpret_model) {
               ScenePrediction sampled = prediction;

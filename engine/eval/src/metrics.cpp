@@ -189,6 +189,26 @@ std::optional<bool> isMiss(const AgentPrediction& prediction, std::span<const Tr
   return true;
 }
 
+const AgentMode* mostProbableMode(const AgentPrediction& prediction) {
+  checkPrediction(prediction);
+  const std::vector<std::size_t> top = topModes(prediction, 1);
+  return top.empty() ? nullptr : &prediction.modes[top.front()];
+}
+
+std::optional<FrameError> mlErrorInTruthFrame(const AgentPrediction& prediction, std::span<const TrajectoryPoint> truth,
+                                              double t0_s, double horizon_s) {
+  checkTimes(t0_s, horizon_s);
+  const AgentMode* mode = mostProbableMode(prediction);
+  if (!mode) return std::nullopt;
+  const double t_end = t0_s + horizon_s;
+  const auto z = truthStateAt(truth, t_end);
+  const auto x = positionAt(mode->points, t_end);
+  if (!z || !x) return std::nullopt;
+  const Vec2 along(std::cos(z->theta), std::sin(z->theta));
+  const Vec2 e = *x - z->position;
+  return FrameError{e.dot(along), e.dot(Vec2(-along.y(), along.x()))};
+}
+
 std::optional<double> weightedRmse(const AgentPrediction& prediction, std::span<const TrajectoryPoint> truth,
                                    double t0_s, double horizon_s) {
   checkTimes(t0_s, horizon_s);

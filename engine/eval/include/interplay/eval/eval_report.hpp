@@ -2,6 +2,8 @@
 // The report of an evaluation (`interplay eval`): the metrics per model for all samples and the
 // interacting subset, runtime, counts; as JSON (docs/eval.md) and as text tables.
 
+#include "interplay/eval/breakdown.hpp"
+
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -22,6 +24,8 @@ struct MetricSet {
   std::size_t samples = 0;
   std::vector<MeanStat> ml_fde, wrmse, min_ade6, min_fde6, nll, miss;
   MeanStat route_kl;  ///< over samples with a determined true route (scene models only)
+  /// What a uniform guess over the same hypotheses scores on the same samples: -log(k_true / k).
+  MeanStat route_kl_uniform;
 };
 
 /// What one model did.
@@ -32,6 +36,7 @@ struct ModelReport {
   std::vector<double> update_ms_steps;  ///< every update (for percentiles)
   MeanStat combinations_rolled_out;     ///< per prediction (scene models)
   MeanStat pruned_probability;          ///< per prediction (scene models)
+  RouteCalibration route_calibration;   ///< P(route) against the route driven (scene models, all samples)
 };
 
 /// The whole evaluation.
@@ -50,11 +55,13 @@ struct EvalReport {
   std::size_t vehicle_tracks = 0, pedestrian_tracks = 0;
   double wall_s = 0.0;
   std::vector<std::string> warnings;
+  /// One row per sample and model when EvalOptions::breakdown is set (file, time, model, sample order).
+  std::vector<BreakdownRow> breakdown;
 };
 
 /// The report as the JSON object of `interplay eval --json` (docs/eval.md).
 std::string evalReportToJson(const EvalReport& report, int indent = 2);
-/// The report as plain-text tables (all samples, interacting subset, runtime).
+/// The report as plain-text tables (all samples, interacting subset, runtime, route calibration).
 std::string evalReportTable(const EvalReport& report);
 
 }  // namespace interplay

@@ -52,6 +52,8 @@ struct EvalOptions {
   /// (one case per file and prediction time, sampled vehicles only, 3 s at 10 Hz).
   std::ostream* interpret_csv = nullptr;
   std::string interpret_model;          ///< default: the first model
+  /// Keep one BreakdownRow per sample and model in EvalReport::breakdown (`--breakdown`).
+  bool breakdown = false;
   std::function<void(const EvalProgress&)> progress;
   /// Sees every step and prediction of the replay (e.g. `interplay view`); nullptr: none.
   ReplayObserver* observer = nullptr;

@@ -40,6 +40,19 @@ MissThreshold interpretMissThreshold(double v_mps);
 std::optional<bool> isMiss(const AgentPrediction& prediction, std::span<const TrajectoryPoint> truth, double t0_s,
                            double horizon_s, std::size_t k = 6);
 
+/// The most probable mode (the first of equal ones), or nullptr for a prediction without modes.
+const AgentMode* mostProbableMode(const AgentPrediction& prediction);
+
+/// The most probable mode's error at t0 + horizon in the frame of the true heading there (as the
+/// miss rate's frame): along it (+: the prediction is ahead of the truth) and across it (+: left of
+/// it), in m; nullopt when the truth or the mode does not reach the horizon.
+struct FrameError {
+  double along_m = 0.0;
+  double across_m = 0.0;
+};
+std::optional<FrameError> mlErrorInTruthFrame(const AgentPrediction& prediction, std::span<const TrajectoryPoint> truth,
+                                              double t0_s, double horizon_s);
+
 /// Paper eq. 8 for one agent at t0 + horizon: sqrt(sum_m P_m |x_m - z|^2), with the mode
 /// probabilities renormalised to sum 1 (m).
 std::optional<double> weightedRmse(const AgentPrediction& prediction, std::span<const TrajectoryPoint> truth,
