@@ -54,7 +54,8 @@ interplay_test_suite(predict USES predict SOURCES
   test_trajectory.cpp
   test_scene_predictor.cpp
   test_prediction_io.cpp
-  test_baselines.cpp)
+  test_baselines.cpp
+  test_lane_cv.cpp)
 # The evaluation is tested on recordings written by the simulator (sim, above eval).
 interplay_test_suite(eval USES eval sim SOURCES
   test_metrics.cpp

@@ -1,11 +1,12 @@
 # Predictions: the Predictor interface every model offers, the paper's scene predictor (rollouts
-# per route/maneuver combination), the CV and CTRV baselines, trajectory interpolation, and the
+# per route/maneuver combination), the CV, CTRV and lane-cv baselines, trajectory interpolation, and the
 # JSON and INTERPRET CSV output.
 interplay_module(predict
   SOURCES
     src/trajectory.cpp
     src/scene_predictor.cpp
     src/baselines.cpp
+    src/lane_cv.cpp
     src/prediction_io.cpp
   USES filter
   PRIVATE nlohmann_json::nlohmann_json TBB::tbb)
