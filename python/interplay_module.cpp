@@ -167,8 +167,9 @@ py::object optionalFloat(const std::optional<double>& v) {
 }
 
 EngineOptions engineOptions(const std::string& config, const std::string& config_file, int threads,
-                            double time_budget_ms, std::size_t min_particles) {
+                            double time_budget_ms, std::size_t min_particles, const std::string& model) {
   EngineOptions o;
+  o.model = model;
   o.config_json = config;
   o.config_file = config_file;
   o.threads = threads;
@@ -262,8 +263,8 @@ PYBIND11_MODULE(interplay, m) {
                      "Scene filter and interactive predictor on one map. One Engine per thread; the GIL is "
                      "released during update() and predict().")
       .def(py::init([](const py::object& map, const py::object& config, const std::string& config_file, int threads,
-                       double time_budget_ms, std::size_t min_particles) {
-             EngineOptions o = engineOptions(configText(config), config_file, threads, time_budget_ms, min_particles);
+                       double time_budget_ms, std::size_t min_particles, const std::string& model) {
+             EngineOptions o = engineOptions(configText(config), config_file, threads, time_budget_ms, min_particles, model);
              if (py::isinstance<py::str>(map)) {
                o.map = map.cast<std::string>();
                return std::make_unique<Engine>(o);
@@ -273,7 +274,9 @@ PYBIND11_MODULE(interplay, m) {
            }),
            py::arg("map") = "builtin:intersection4", py::arg("config") = py::none(), py::arg("config_file") = "",
            py::arg("threads") = -1, py::arg("time_budget_ms") = 0.0, py::arg("min_particles") = 100,
-           "map: spec string or Map; config: JSON string or dict (docs/config.md), None = 'paper'.")
+           py::arg("model") = "interactive",
+           "map: spec string or Map; config: JSON string or dict (docs/config.md), None = 'paper'; model: "
+           "'interactive', 'map-based', 'lane-cv', 'ctrv' or 'cv' (the baselines have no intentions()).")
       .def("update", [](Engine& e, double t, const py::object& ids, const py::object& states, const py::object& sizes) {
              const auto id = idArray(ids);
              const py::ssize_t n = id.shape(0);
@@ -319,6 +322,7 @@ PYBIND11_MODULE(interplay, m) {
       .def("set_time_budget", &Engine::setTimeBudget, py::arg("budget_ms"), py::arg("min_particles") = 100)
       .def_property_readonly("time", &Engine::time)
       .def_property_readonly("particles", [](const Engine& e) { return e.info().particles; })
+      .def_property_readonly("model", [](const Engine& e) { return e.info().model; })
       .def_property_readonly("config_json", [](const Engine& e) { return e.info().config_json; })
       .def_property_readonly("map", [](const Engine& e) { return std::const_pointer_cast<Map>(e.sharedMap()); });
 

@@ -76,7 +76,7 @@ void addReplayOptions(CLI::App* sub, EvalCommand& cmd) {
   std::string models;
   for (const std::string& m : cmd.models) models += (models.empty() ? "" : ",") + m;
   sub->add_option("--origin", cmd.origin, "LAT,LON origin of the UTM projection (default 0,0, the INTERACTION convention)");
-  sub->add_option("--models", cmd.models, "Comma-separated models of interactive, map-based, ctrv, cv (default " + models + ")")
+  sub->add_option("--models", cmd.models, "Comma-separated models of interactive, map-based, lane-cv, ctrv, cv (default " + models + ")")
       ->delimiter(',');
   sub->add_option("--preset", cmd.preset,
                   "Filter preset (default 'interaction', tuned on EP0 vehicle_tracks_000; see docs/config.md)");

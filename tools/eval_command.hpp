@@ -22,7 +22,7 @@ struct EvalCommand {
   std::vector<std::string> tracks;
   std::string dataset, scenario;
   std::vector<std::string> files;
-  std::vector<std::string> models{"interactive", "map-based", "ctrv", "cv"};
+  std::vector<std::string> models{"interactive", "map-based", "lane-cv", "ctrv", "cv"};
   std::vector<double> horizons{1.0, 2.0, 3.0, 5.0};
   std::size_t particles = 0;  // 0: the configuration's
   int threads = -1;           // -1: the configuration's

@@ -231,7 +231,7 @@ int main(int argc, char** argv) {
   ReproduceCommand rep_cmd;
   CLI::App* rep = app.add_subcommand(
       "reproduce", "Run the paper's experiments on simulated scenes (scene1, scene1b, scene2, tjunction, roundabout) with\n"
-                   "the interactive, map-based, CTRV and CV models over N seeds; write reproduce.json, summary.md and plots.");
+                   "the interactive, map-based, lane-cv, CTRV and CV models over N seeds; write reproduce.json, summary.md and plots.");
   rep->add_option("--out", rep_cmd.out, "Output folder (created if missing)")->required();
   rep->add_option("--seeds", rep_cmd.seeds, "Seeds per scene (default 20)")->check(CLI::PositiveNumber);
   rep->add_option("--scenes", rep_cmd.scenes, "Comma-separated subset of the scenes")->delimiter(',');

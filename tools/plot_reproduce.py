@@ -30,7 +30,7 @@ PROG = "plot_reproduce"
 # scene; other route names get the remaining colours in order of first appearance.
 ROUTE_COLOURS = {"left": "tab:blue", "straight": "tab:green", "right": "tab:red"}
 # Fixed colours for the known models (same idea, for the error plots).
-MODEL_COLOURS = {"interactive": "tab:blue", "map-based": "tab:orange", "ctrv": "tab:green", "cv": "tab:red"}
+MODEL_COLOURS = {"interactive": "tab:blue", "map-based": "tab:orange", "lane-cv": "tab:purple", "ctrv": "tab:green", "cv": "tab:red"}
 SPARE_COLOURS = ["tab:purple", "tab:brown", "tab:pink", "tab:gray", "tab:olive", "tab:cyan",
                  "tab:orange", "tab:blue", "tab:green", "tab:red"]
 

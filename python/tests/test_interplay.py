@@ -140,6 +140,25 @@ def test_time_budget_and_diagnostics():
         e.set_time_budget(-5.0)
 
 
+def test_model_option_runs_lane_cv():
+    e = run(interplay.Engine("builtin:intersection4", model="lane-cv"), 4)
+    assert e.model == "lane-cv" and e.particles == 0
+    p = e.predict(horizon_s=2.0)
+    probs, points, sigmas = p.modes(1)
+    # Vehicle 1 drives north on lane 11 at 6 m/s: one mode per route, equally likely, each 6 m/s * t
+    # along the lane's centreline (x = 1.75).
+    assert probs.shape == (3,) and np.allclose(probs, 1.0 / 3.0) and abs(probs.sum() - 1.0) < 1e-12
+    assert points.shape == (3, 10, 5) and sigmas.shape == (3, 10)
+    t0_y = -30.0 + 6.0 * 0.6
+    assert np.allclose(points[:, :, 1], 1.75) and np.allclose(points[:, -1, 2], t0_y + 12.0)
+    assert all(r[0] == 11 for r in p.mode_routes(1))
+    with pytest.raises(interplay.InputError, match="lane-cv"):
+        e.intentions()
+    with pytest.raises(interplay.InputError, match="unknown model"):
+        interplay.Engine(model="lanecv")
+    assert interplay.Engine().model == "interactive"
+
+
 def test_one_thread_equals_two():
     a = run(interplay.Engine(config={"particles": 300, "seed": 9}, threads=1), 6)
     b = run(interplay.Engine(config={"particles": 300, "seed": 9}, threads=2), 6)

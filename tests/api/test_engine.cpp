@@ -3,6 +3,7 @@
 
 #include "interplay/engine.hpp"
 #include "interplay/error.hpp"
+#include "interplay/filter/config.hpp"
 #include "interplay/filter/scene_filter.hpp"
 #include "interplay/map/json_map.hpp"
 
@@ -136,6 +137,64 @@ TEST(Engine, SharesALoadedMap) {
   EXPECT_EQ(a.info().map_lanes, map->size());
   EXPECT_THROW(Engine(nullptr, options(1)), InputError);
   EXPECT_FALSE(std::string(version()).empty());
+}
+
+TEST(Engine, ModelOptionRunsTheBaselines) {
+  for (const std::string model : {"lane-cv", "ctrv", "cv"}) {
+    EngineOptions o = options(1);
+    o.model = model;
+    Engine e(o);
+    EXPECT_EQ(e.info().model, model);
+    EXPECT_EQ(e.info().particles, 0u);
+    EXPECT_THROW(e.time(), InputError);
+    run(e, 5);
+    EXPECT_DOUBLE_EQ(e.time(), 0.8);
+    PredictOptions po;
+    po.horizon_s = 2.0;
+    const ScenePrediction p = e.predict(po);
+    EXPECT_EQ(p.model, model);
+    ASSERT_EQ(p.agents.size(), 3u);
+    // Agent 1 approaches the box from the south on lane 11: lane-cv gives it one mode per route.
+    EXPECT_EQ(p.agents[0].modes.size(), model == "lane-cv" ? 3u : 1u) << model;
+    try {
+      (void)e.intentions();
+      ADD_FAILURE() << model << ": intentions() should throw";
+    } catch (const InputError& err) {
+      EXPECT_NE(std::string(err.what()).find(model), std::string::npos) << err.what();
+    }
+    EXPECT_THROW((void)e.combinations(), InputError);
+    EXPECT_THROW((void)e.diagnostics(), InputError);
+    EXPECT_THROW(e.setTimeBudget(10.0), InputError);
+    e.remove(2);
+    EXPECT_EQ(e.predict(po).agents.size(), 2u);
+  }
+}
+
+TEST(Engine, MapBasedModelSwitchesInteractionsOff) {
+  EngineOptions o = options(1);
+  o.model = "map-based";
+  Engine e(o);
+  EXPECT_EQ(e.info().model, "map-based");
+  EXPECT_FALSE(parseFilterConfig(e.info().config_json, "info").action.interactions);
+  EXPECT_TRUE(parseFilterConfig(Engine(options(1)).info().config_json, "info").action.interactions);
+  run(e, 3);
+  EXPECT_EQ(e.intentions().size(), 3u);
+  EXPECT_EQ(Engine(options(1)).info().model, "interactive");
+}
+
+TEST(Engine, UnknownModelIsAnErrorListingTheModels) {
+  EngineOptions o = options(1);
+  o.model = "lane_cv";
+  try {
+    Engine e(o);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& err) {
+    EXPECT_NE(std::string(err.what()).find("\"lane_cv\""), std::string::npos) << err.what();
+    EXPECT_NE(std::string(err.what()).find("lane-cv"), std::string::npos) << err.what();
+  }
+  o.model = "lane-cv";
+  o.time_budget_ms = 5.0;
+  EXPECT_THROW(Engine{o}, InputError);
 }
 
 }  // namespace

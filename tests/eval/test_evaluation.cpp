@@ -138,7 +138,7 @@ TEST(Evaluate, JsonHasTheDocumentedSchema) {
   EvalOptions o = smallOptions();
   const EvalReport r = evaluate(sim.map, {sim.file}, o);
   const nlohmann::json j = nlohmann::json::parse(evalReportToJson(r));
-  for (const char* model : {"interactive", "map-based", "ctrv", "cv"}) {
+  for (const char* model : {"interactive", "map-based", "lane-cv", "ctrv", "cv"}) {
     ASSERT_TRUE(j["models"].contains(model)) << model;
     for (const char* subset : {"all", "interacting"}) {
       const nlohmann::json& m = j["models"][model][subset];
@@ -152,6 +152,8 @@ TEST(Evaluate, JsonHasTheDocumentedSchema) {
   }
   EXPECT_TRUE(j["models"]["interactive"]["all"]["route_kl"].is_number());
   EXPECT_TRUE(j["models"]["cv"]["all"]["route_kl"].is_null());
+  EXPECT_TRUE(j["models"]["lane-cv"]["all"]["route_kl"].is_null());
+  EXPECT_EQ(j["models"]["lane-cv"]["all"]["samples"], j["samples"]);
   for (const char* k : {"ms_per_step_mean", "ms_per_step_p99", "agents_per_step_mean", "steps"})
     EXPECT_TRUE(j["runtime"][k].is_number()) << k;
   EXPECT_EQ(j["samples"].get<std::size_t>(), r.samples);

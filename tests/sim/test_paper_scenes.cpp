@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 
 using namespace interplay;
@@ -85,6 +86,31 @@ TEST(PaperScenes, DISABLED_Scene2InteractiveStaysUndecidedBehindV1) {
   expectClaim("scene2", "interactive: V0's largest route probability below 0.5 until V1 has crossed", {1, 2, 3});
 }
 
+// lane-cv's route probabilities are those of its modes: they sum to 1 wherever V0 is on the lanes,
+// and on its approach lane, with the junction within l_H, left, straight and right are equally likely.
+TEST(PaperScenes, LaneCvReportsRouteProbabilitiesFromItsModes) {
+  const SimScene sc = paperScene("scene1", 1);
+  const Map map = loadBuiltinMap(sc.map);
+  const SimResult sim = simulate(map, sc);
+  ExperimentOptions eo;
+  eo.filter = preset("paper");
+  const ExperimentRun run = runExperiment(map, sim, "lane-cv", eo);
+  std::size_t with_routes = 0, three_routes = 0;
+  for (std::size_t i = 0; i < run.times_s.size(); ++i) {
+    if (run.route_count[i] == 0) continue;
+    ++with_routes;
+    bool uniform = true;
+    for (const auto& [label, p] : run.route_probability) uniform = uniform && std::abs(p[i] - 1.0 / 3.0) < 1e-9;
+    if (uniform) ++three_routes;
+    double sum = 0.0;
+    for (const auto& [label, p] : run.route_probability) sum += p[i];
+    EXPECT_NEAR(sum, 1.0, 1e-9) << "t " << run.times_s[i];
+  }
+  EXPECT_GT(with_routes, run.times_s.size() / 2);
+  EXPECT_GT(three_routes, 0u);
+  EXPECT_FALSE(run.weighted_error_m.empty());
+}
+
 TEST(PaperScenes, ReproduceWritesEveryScenesJsonAndSummary) {
   ReproduceOptions o;
   o.scenes = {"tjunction", "roundabout"};
@@ -95,10 +121,11 @@ TEST(PaperScenes, ReproduceWritesEveryScenesJsonAndSummary) {
   int calls = 0;
   o.progress = [&](const std::string&, double) { ++calls; };
   const ReproduceResult r = reproduce(o);
-  EXPECT_EQ(calls, 8);
+  EXPECT_EQ(calls, 10);  // 2 scenes x (interactive, map-based, lane-cv, ctrv, cv)
   EXPECT_NE(r.json.find("\"tjunction\""), std::string::npos);
   EXPECT_NE(r.json.find("\"weighted_error_m\""), std::string::npos);
   EXPECT_NE(r.summary_md.find("| roundabout | cv |"), std::string::npos);
+  EXPECT_NE(r.summary_md.find("| roundabout | lane-cv |"), std::string::npos);
   EXPECT_GT(r.seconds, 0.0);
   ReproduceOptions bad = o;
   bad.scenes = {"nowhere"};

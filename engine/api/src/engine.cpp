@@ -3,6 +3,7 @@
 #include "interplay/error.hpp"
 #include "interplay/filter/config.hpp"
 #include "interplay/map/map_io.hpp"
+#include "interplay/predict/baselines.hpp"
 #include "interplay/predict/scene_predictor.hpp"
 
 #include <algorithm>
@@ -33,6 +34,26 @@ std::shared_ptr<const Map> mapOf(const EngineOptions& o) {
   return std::make_shared<const Map>(loadMap(o.map, mo));
 }
 
+bool isSceneModel(const std::string& model) { return model == "interactive" || model == "map-based"; }
+
+void checkModel(const std::string& model) {
+  if (isSceneModel(model) || model == "lane-cv" || model == "ctrv" || model == "cv") return;
+  throw InputError("Engine: unknown model \"" + model + "\" (the models are: interactive, map-based, lane-cv, ctrv, cv)");
+}
+
+// The baselines on the configuration's step and agent timeout, with their own default noise.
+std::unique_ptr<Predictor> baselineOf(const std::string& model, std::shared_ptr<const Map> map, const FilterConfig& c) {
+  BaselineConfig b;
+  b.dt_s = c.action.dt_s;
+  b.agent_timeout_s = c.agent_timeout_s;
+  if (model == "lane-cv") {
+    LaneCvConfig lc;
+    lc.route_horizon_m = c.route_horizon_m;
+    return makeLaneCv(std::move(map), lc, b);
+  }
+  return makeBaseline(model == "ctrv" ? BaselineModel::ConstantTurnRateAndVelocity : BaselineModel::ConstantVelocity, b);
+}
+
 void checkBudget(double budget_ms, std::size_t min_particles) {
   if (!std::isfinite(budget_ms) || budget_ms < 0.0)
     throw InputError("Engine: time budget must be >= 0 ms and finite (0 = off), got " + std::to_string(budget_ms));
@@ -43,15 +64,40 @@ void checkBudget(double budget_ms, std::size_t min_particles) {
 
 struct Engine::Impl {
   std::shared_ptr<const Map> map;
-  ScenePredictor predictor;
+  std::string model;
+  FilterConfig config;
+  std::unique_ptr<ScenePredictor> scene;  // interactive, map-based
+  std::unique_ptr<Predictor> baseline;    // lane-cv, ctrv, cv
   std::size_t configured;
   double budget_ms = 0.0;
   std::size_t min_particles = 100;
+  bool updated = false;
+  double t_last_s = 0.0;  // of a baseline (the scene filter keeps its own)
 
-  Impl(std::shared_ptr<const Map> m, FilterConfig c)
-      : map(m), predictor(std::move(m), c), configured(c.particles) {}
+  Impl(std::shared_ptr<const Map> m, FilterConfig c, std::string name)
+      : map(m), model(std::move(name)), config(std::move(c)), configured(isSceneModel(model) ? config.particles : 0) {
+    if (isSceneModel(model)) {
+      if (model == "map-based") {
+        config.action.interactions = false;
+        config.preset = "map-based";
+      }
+      scene = std::make_unique<ScenePredictor>(std::move(m), config);
+    } else {
+      baseline = baselineOf(model, std::move(m), config);
+    }
+  }
 
-  std::size_t particles() const { return predictor.filter().config().particles; }
+  Predictor& predictor() const { return scene ? static_cast<Predictor&>(*scene) : *baseline; }
+
+  // The filter of a scene model; the baselines have none.
+  const SceneFilter& filter(const char* query) const {
+    if (!scene)
+      throw InputError(std::string("Engine: ") + query + " needs a scene model (interactive, map-based); this Engine runs \"" +
+                       model + "\"");
+    return scene->filter();
+  }
+
+  std::size_t particles() const { return scene ? scene->filter().config().particles : 0; }
 
   // Lowers N after an update over the budget, raises it back after updates well inside it.
   void adapt(double ms) {
@@ -64,7 +110,7 @@ struct Engine::Impl {
       next = std::min(configured, std::max(n + 1, n + n / 4));
     }
     next = std::min(next, std::max(configured, min_particles));
-    if (next != n) predictor.setParticleCount(next);
+    if (next != n) scene->setParticleCount(next);
   }
 };
 
@@ -73,7 +119,11 @@ Engine::Engine(const EngineOptions& options) : Engine(mapOf(options), options) {
 Engine::Engine(std::shared_ptr<const Map> map, const EngineOptions& options) {
   if (!map) throw InputError("Engine: no map");
   checkBudget(options.time_budget_ms, options.min_particles);
-  impl_ = std::make_unique<Impl>(std::move(map), configOf(options));
+  checkModel(options.model);
+  if (options.time_budget_ms > 0.0 && !isSceneModel(options.model))
+    throw InputError("Engine: a time budget needs a scene model (interactive, map-based); model \"" + options.model +
+                     "\" has no particles to lower");
+  impl_ = std::make_unique<Impl>(std::move(map), configOf(options), options.model);
   impl_->budget_ms = options.time_budget_ms;
   impl_->min_particles = options.min_particles;
 }
@@ -83,26 +133,33 @@ Engine::Engine(Engine&&) noexcept = default;
 Engine& Engine::operator=(Engine&&) noexcept = default;
 
 void Engine::update(double t_s, std::span<const Measurement> measurements) {
-  impl_->predictor.update(t_s, measurements);
-  if (impl_->budget_ms > 0.0) impl_->adapt(impl_->predictor.filter().diagnostics().ms_total);
+  impl_->predictor().update(t_s, measurements);
+  impl_->updated = true;
+  impl_->t_last_s = t_s;
+  if (impl_->budget_ms > 0.0) impl_->adapt(impl_->scene->filter().diagnostics().ms_total);
 }
 
-void Engine::remove(AgentId id) { impl_->predictor.remove(id); }
-std::vector<AgentIntention> Engine::intentions() const { return impl_->predictor.filter().intentions(); }
-std::vector<Combination> Engine::combinations() const { return impl_->predictor.filter().combinations(); }
-ScenePrediction Engine::predict(const PredictOptions& options) const { return impl_->predictor.predict(options); }
-FilterDiagnostics Engine::diagnostics() const { return impl_->predictor.filter().diagnostics(); }
-double Engine::time() const { return impl_->predictor.filter().time(); }
+void Engine::remove(AgentId id) { impl_->predictor().remove(id); }
+std::vector<AgentIntention> Engine::intentions() const { return impl_->filter("intentions()").intentions(); }
+std::vector<Combination> Engine::combinations() const { return impl_->filter("combinations()").combinations(); }
+ScenePrediction Engine::predict(const PredictOptions& options) const { return impl_->predictor().predict(options); }
+FilterDiagnostics Engine::diagnostics() const { return impl_->filter("diagnostics()").diagnostics(); }
+double Engine::time() const {
+  if (impl_->scene) return impl_->scene->filter().time();
+  if (!impl_->updated) throw InputError("Engine: time(): no update yet");
+  return impl_->t_last_s;
+}
 const Map& Engine::map() const { return *impl_->map; }
 std::shared_ptr<const Map> Engine::sharedMap() const { return impl_->map; }
 
 EngineInfo Engine::info() const {
-  const FilterConfig& c = impl_->predictor.filter().config();
+  const FilterConfig& c = impl_->scene ? impl_->scene->filter().config() : impl_->config;
   EngineInfo i;
+  i.model = impl_->model;
   i.preset = c.preset;
   i.config_json = toJson(c);
   i.configured_particles = impl_->configured;
-  i.particles = c.particles;
+  i.particles = impl_->particles();
   i.threads = c.threads;
   i.dt_s = c.action.dt_s;
   i.map_lanes = impl_->map->lanes().size();
@@ -111,9 +168,12 @@ EngineInfo Engine::info() const {
 
 void Engine::setTimeBudget(double budget_ms, std::size_t min_particles) {
   checkBudget(budget_ms, min_particles);
+  if (budget_ms > 0.0 && !impl_->scene)
+    throw InputError("Engine: a time budget needs a scene model (interactive, map-based); model \"" + impl_->model +
+                     "\" has no particles to lower");
   impl_->budget_ms = budget_ms;
   impl_->min_particles = min_particles;
-  if (budget_ms == 0.0 && impl_->particles() != impl_->configured) impl_->predictor.setParticleCount(impl_->configured);
+  if (budget_ms == 0.0 && impl_->particles() != impl_->configured) impl_->scene->setParticleCount(impl_->configured);
 }
 
 double Engine::timeBudget() const { return impl_->budget_ms; }

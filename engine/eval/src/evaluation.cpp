@@ -32,8 +32,8 @@ using eval_detail::isSceneModel;
 using eval_detail::kTimeEps_s;
 
 void checkModelName(const std::string& name) {
-  if (isSceneModel(name) || name == "ctrv" || name == "cv") return;
-  throw InputError("eval: unknown model '" + name + "' (the models are: interactive, map-based, ctrv, cv)");
+  if (isSceneModel(name) || name == "lane-cv" || name == "ctrv" || name == "cv") return;
+  throw InputError("eval: unknown model '" + name + "' (the models are: interactive, map-based, lane-cv, ctrv, cv)");
 }
 
 std::unique_ptr<Predictor> makeModel(const std::string& name, std::shared_ptr<const Map> map, const EvalOptions& options) {
@@ -47,6 +47,11 @@ std::unique_ptr<Predictor> makeModel(const std::string& name, std::shared_ptr<co
   BaselineConfig b = options.baseline;
   b.dt_s = options.filter.action.dt_s;
   b.agent_timeout_s = options.filter.agent_timeout_s;
+  if (name == "lane-cv") {
+    LaneCvConfig lc = options.lane_cv;
+    lc.route_horizon_m = options.filter.route_horizon_m;
+    return makeLaneCv(std::move(map), lc, b);
+  }
   return makeBaseline(name == "ctrv" ? BaselineModel::ConstantTurnRateAndVelocity : BaselineModel::ConstantVelocity, b);
 }
 

@@ -40,7 +40,7 @@ bool followsTruth(const std::vector<LaneId>& hypothesis, const std::vector<LaneI
 }  // namespace
 
 std::vector<std::string> experimentModelNames() {
-  return {"interactive", "map-based", "interactive-no-maneuvers", "ctrv", "cv"};
+  return {"interactive", "map-based", "interactive-no-maneuvers", "lane-cv", "ctrv", "cv"};
 }
 
 std::string turnLabel(const Map& map, const std::vector<LaneId>& lanes) {
@@ -67,13 +67,19 @@ ExperimentRun runExperiment(const Map& map, const SimResult& sim, const std::str
   auto shared_map = std::make_shared<const Map>(map);
   std::unique_ptr<Predictor> predictor;
   FilterConfig cfg = options.filter;
-  if (model == "ctrv" || model == "cv") {
+  if (model == "ctrv" || model == "cv" || model == "lane-cv") {
     BaselineConfig bc;
     bc.dt_s = cfg.action.dt_s;
     bc.meas_sigma_xy_m = std::max(options.sensor_noise.x_m, 0.05);
     bc.meas_sigma_theta_rad = std::max(options.sensor_noise.theta_rad, 0.01);
     bc.meas_sigma_v_mps = std::max(options.sensor_noise.v_mps, 0.05);
-    predictor = makeBaseline(model == "cv" ? BaselineModel::ConstantVelocity : BaselineModel::ConstantTurnRateAndVelocity, bc);
+    if (model == "lane-cv") {
+      LaneCvConfig lc;
+      lc.route_horizon_m = cfg.route_horizon_m;
+      predictor = makeLaneCv(shared_map, lc, bc);
+    } else {
+      predictor = makeBaseline(model == "cv" ? BaselineModel::ConstantVelocity : BaselineModel::ConstantTurnRateAndVelocity, bc);
+    }
   } else {
     cfg.action.interactions = model != "map-based";
     cfg.maneuvers = model != "interactive-no-maneuvers";
@@ -100,6 +106,25 @@ ExperimentRun runExperiment(const Map& map, const SimResult& sim, const std::str
     std::map<std::string, double> by_label{{"left", kNaN}, {"straight", kNaN}, {"right", kNaN}};
     double kl = kNaN;
     int count = 0;
+    if (scene_predictor == nullptr && present && model == "lane-cv") {
+      // lane-cv's route probabilities are those of its modes (one per route hypothesis).
+      PredictOptions po;
+      po.horizon_s = dt;
+      const ScenePrediction pr = predictor->predict(po);
+      const AgentPrediction* ap = pr.agent(subject->id);
+      if (ap != nullptr && !ap->modes.front().route.empty()) {
+        count = static_cast<int>(ap->modes.size());
+        for (auto& [label, p] : by_label) p = 0.0;
+        std::vector<double> probs;
+        std::size_t truth = ap->modes.size();
+        for (std::size_t r = 0; r < ap->modes.size(); ++r) {
+          by_label[turnLabel(map, ap->modes[r].route)] += ap->modes[r].probability;
+          probs.push_back(ap->modes[r].probability);
+          if (truth == ap->modes.size() && followsTruth(ap->modes[r].route, subject->route)) truth = r;
+        }
+        if (truth < ap->modes.size()) kl = routeKl(probs, truth);
+      }
+    }
     if (scene_predictor != nullptr && present) {
       for (const AgentIntention& it : scene_predictor->filter().intentions()) {
         if (it.id != subject->id || !it.on_map) continue;

@@ -46,7 +46,7 @@ double mean(const std::vector<double>& v) {
 }  // namespace
 
 std::vector<std::string> modelsForScene(const std::string& scene) {
-  std::vector<std::string> m{"interactive", "map-based", "ctrv", "cv"};
+  std::vector<std::string> m{"interactive", "map-based", "lane-cv", "ctrv", "cv"};
   if (scene == "scene1b") m.insert(m.begin() + 1, "interactive-no-maneuvers");
   return m;
 }

@@ -46,24 +46,31 @@ struct EngineOptions {
   double time_budget_ms = 0.0;
   /// The smallest particle count the budget may lower N to.
   std::size_t min_particles = 100;
+  /// The model: "interactive" (the default), "map-based" (the same with interactions off), or a
+  /// baseline: "lane-cv" (constant speed along every route of the map, one mode per route), "ctrv",
+  /// "cv". The baselines have no particles: intentions(), combinations() and diagnostics() throw
+  /// InputError for them, and a time budget is refused.
+  std::string model = "interactive";
 };
 
 /// Values of an Engine fixed at construction (and the current N).
 struct EngineInfo {
+  std::string model;                  ///< EngineOptions::model
   std::string preset;                 ///< the configuration's preset name
   std::string config_json;            ///< the whole configuration as JSON (every key)
-  std::size_t configured_particles = 0;  ///< N of the configuration
-  std::size_t particles = 0;          ///< N now (lower than configured while the budget is active)
+  std::size_t configured_particles = 0;  ///< N of the configuration (0 for the baselines)
+  std::size_t particles = 0;          ///< N now (lower than configured while the budget is active; 0 for the baselines)
   unsigned threads = 0;               ///< arena threads (0 = all cores)
   double dt_s = 0.2;                  ///< Delta T: updates come a whole multiple of it apart
   std::size_t map_lanes = 0;
 };
 
-/// The engine: scene filter (intentions) and interactive predictor (rollouts) on one map.
+/// The engine: scene filter (intentions) and interactive predictor (rollouts) on one map, or one of
+/// the baselines in its place (EngineOptions::model).
 class Engine {
  public:
   /// Loads the map and the configuration. Throws interplay::Error (MapError, InputError) with the
-  /// file, key or value at fault.
+  /// file, key or value at fault (an unknown model names the known ones).
   explicit Engine(const EngineOptions& options);
   /// The same on an already loaded map (options.map is ignored); throws InputError for a null map.
   Engine(std::shared_ptr<const Map> map, const EngineOptions& options);

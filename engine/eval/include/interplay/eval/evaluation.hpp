@@ -34,12 +34,13 @@ struct EvalProgress {
 
 /// Settings of an evaluation.
 struct EvalOptions {
-  std::vector<std::string> models{"interactive", "map-based", "ctrv", "cv"};
+  std::vector<std::string> models{"interactive", "map-based", "lane-cv", "ctrv", "cv"};
   std::vector<double> horizons_s{1.0, 2.0, 3.0, 5.0};
   /// The interactive model's configuration (its dt_s is the replay step for every model);
   /// "map-based" is the same with interactions off.
   FilterConfig filter;
-  BaselineConfig baseline;              ///< CTRV and CV (dt_s is set to the filter's)
+  BaselineConfig baseline;              ///< CTRV, CV and lane-cv's CV (dt_s is set to the filter's)
+  LaneCvConfig lane_cv;                 ///< route_horizon_m is set from filter.route_horizon_m
   double sample_period_s = 1.0;         ///< predictions every this many seconds
   double min_tracked_s = 1.0;           ///< a vehicle is sampled once tracked this long
   double interacting_distance_m = 3.0;  ///< the interacting subset's path distance

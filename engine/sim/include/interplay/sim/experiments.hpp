@@ -13,7 +13,8 @@
 
 namespace interplay {
 
-/// The models compared: "interactive", "map-based", "interactive-no-maneuvers", "ctrv", "cv".
+/// The models compared: "interactive", "map-based", "interactive-no-maneuvers", "lane-cv", "ctrv",
+/// "cv".
 std::vector<std::string> experimentModelNames();
 
 /// Settings of one experiment run.
