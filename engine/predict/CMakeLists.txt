@@ -1,5 +1,5 @@
 # Predictions: the Predictor interface every model offers, the paper's scene predictor (rollouts
-# per route/maneuver combination), the CV and CTRV baselines, trajectory interpolation, and the
+# per route/maneuver combination), the CV, CTRV and lane-cv baselines, trajectory interpolation, and the
 # JSON and INTERPRET CSV output.
 interplay_module(predict
   SOURCES
@@ -7,6 +7,7 @@ interplay_module(predict
     src/scene_predictor.cpp
     src/mode_variants.cpp
     src/baselines.cpp
+    src/lane_cv.cpp
     src/prediction_io.cpp
   USES filter
   PRIVATE nlohmann_json::nlohmann_json TBB::tbb)
