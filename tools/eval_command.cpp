@@ -79,7 +79,7 @@ void addReplayOptions(CLI::App* sub, EvalCommand& cmd) {
   sub->add_option("--models", cmd.models, "Comma-separated models of interactive, map-based, lane-cv, ctrv, cv (default " + models + ")")
       ->delimiter(',');
   sub->add_option("--preset", cmd.preset,
-                  "Filter preset (default 'interaction', tuned on EP0 vehicle_tracks_000; see docs/config.md)");
+                  "Filter preset (default 'fitted': fitted by interplay fit to the shared training recordings; see docs/fit.md)");
   sub->add_option("--config", cmd.config, "Filter configuration JSON (overrides --preset)");
   sub->add_option("--particles", cmd.particles, "Particles N (default: the configuration's)")->check(CLI::PositiveNumber);
   sub->add_option("--threads", cmd.threads, "Worker threads (default: the configuration's; 0 = all cores)")->check(CLI::NonNegativeNumber);
@@ -92,7 +92,7 @@ void addReplayOptions(CLI::App* sub, EvalCommand& cmd) {
 EvalOptions replayOptions(const EvalCommand& cmd) {
   EvalOptions options;
   if (!cmd.config.empty() && !cmd.preset.empty()) throw InputError("give --preset or --config, not both");
-  options.filter = cmd.config.empty() ? preset(cmd.preset.empty() ? "interaction" : cmd.preset) : loadFilterConfig(cmd.config);
+  options.filter = cmd.config.empty() ? preset(cmd.preset.empty() ? "fitted" : cmd.preset) : loadFilterConfig(cmd.config);
   if (cmd.particles > 0) options.filter.particles = cmd.particles;
   if (cmd.threads >= 0) options.filter.threads = static_cast<unsigned>(cmd.threads);
   if (cmd.seed_given) options.filter.seed = cmd.seed;

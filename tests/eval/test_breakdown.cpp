@@ -197,7 +197,8 @@ TEST(Breakdown, ThroughEvaluateOnASimulatedRecording) {
       if (!row.ml_fde[h]) continue;
       EXPECT_NEAR(std::hypot(*row.along_m[h], *row.across_m[h]), *row.ml_fde[h], 1e-9);
     }
-    EXPECT_FALSE(row.binding_1s) << "no model fills its explanation yet";
+    // The scene models explain their rollouts; CTRV has no action model.
+    EXPECT_EQ(row.binding_1s.has_value(), row.model == "interactive") << row.model;
     if (row.model == "ctrv") {
       EXPECT_FALSE(row.p_true_route);
       continue;
@@ -242,7 +243,13 @@ TEST(Breakdown, ThroughEvaluateOnASimulatedRecording) {
   std::size_t band_samples = 0;
   for (const char* band : {"standing", "<4", "4-8", ">=8"}) band_samples += b["speed_band"][band]["samples"].get<std::size_t>();
   EXPECT_EQ(band_samples, r.samples);
-  EXPECT_EQ(b["binding_influence"]["none"]["samples"].get<std::size_t>(), r.samples);
+  // Every sample's first second is explained by some influence; the groups add up to all samples.
+  std::size_t influence_samples = 0;
+  for (const auto& [name, group] : b["binding_influence"].items()) {
+    EXPECT_NE(name, "none");
+    influence_samples += group["samples"].get<std::size_t>();
+  }
+  EXPECT_EQ(influence_samples, r.samples);
   EXPECT_EQ(j["models"]["interactive"]["route_calibration"]["pairs"].get<std::size_t>(), pairs);
   EXPECT_TRUE(j["models"]["interactive"]["all"]["route_kl_uniform"].is_number());
   EXPECT_TRUE(j["models"]["ctrv"]["all"]["route_kl_uniform"].is_null());

@@ -137,7 +137,28 @@ FilterConfig everythingChanged() {
   return c;
 }
 
-TEST(Config, PresetNames) { EXPECT_THAT(presetNames(), ElementsAre("paper", "map-based", "precise", "interaction")); }
+TEST(Config, PresetNames) {
+  EXPECT_THAT(presetNames(), ElementsAre("paper", "map-based", "precise", "interaction", "fitted"));
+}
+
+TEST(Config, FittedPresetIsTheCommittedOutputOfInterplayFit) {
+  // docs/fitted_config.json is what `interplay fit` wrote (docs/fit.md); the preset must be it,
+  // key for key, so that re-running the fit and committing its file is the only way to change it.
+  std::ifstream file(std::string(INTERPLAY_SOURCE_DIR) + "/docs/fitted_config.json");
+  ASSERT_TRUE(file) << "docs/fitted_config.json missing";
+  std::stringstream text;
+  text << file.rdbuf();
+  FilterConfig from_file = parseFilterConfig(text.str(), "docs/fitted_config.json");
+  const FilterConfig p = preset("fitted");
+  EXPECT_EQ(p.preset, "fitted");
+  from_file.preset = p.preset;
+  expectSame(from_file, p);
+  EXPECT_EQ(toJson(from_file), toJson(p));
+  // The options the fit turns on are on.
+  EXPECT_LT(p.likelihood_power, 1.0);
+  EXPECT_GT(p.action.rollout_accel_relax_s, 0.0);
+  EXPECT_GT(p.mode_speed_spread_mps2, 0.0);
+}
 
 TEST(Config, InteractionPresetIsPreciseWithTheEvalChanges) {
   const FilterConfig p = preset("interaction");

@@ -398,7 +398,7 @@ void validateWith(const FilterConfig& c, const Checker& check) {
 
 }  // namespace
 
-std::vector<std::string> presetNames() { return {"paper", "map-based", "precise", "interaction"}; }
+std::vector<std::string> presetNames() { return {"paper", "map-based", "precise", "interaction", "fitted"}; }
 
 FilterConfig preset(std::string_view name) {
   FilterConfig config;  // the defaults are Table II
@@ -433,6 +433,36 @@ FilterConfig preset(std::string_view name) {
     config.action.sigma_accel_mps2 = 0.5;
     config.action.idm_brake_mps2 = -1.5;
     config.action.idm_time_headway_s = 1.0;
+    return config;
+  }
+  if (name == "fitted") {
+    // Fitted by `interplay fit` to the shared INTERACTION training recordings (EP0 000, 005, 006,
+    // 007 and FT 001, 005-014; EP0 001 and FT 000 kept out for validation), starting from
+    // `interaction`: docs/fit.md has the command, docs/fitted_config.json the output, which a test
+    // checks equals this preset. The default of `interplay eval`.
+    config = preset("interaction");
+    config.preset = "fitted";
+    config.likelihood_power = 0.01;
+    config.standing_start_rate_per_s = 0.25528058992631664;
+    config.mode_speed_spread_mps2 = 0.740072258480923;
+    config.action.idm_min_gap_m = 0.1196922491355428;
+    config.action.idm_time_headway_s = 0.04289028959263359;
+    config.action.idm_accel_mps2 = 0.3547688933289148;
+    config.action.idm_brake_mps2 = -7.995385057867463;
+    config.action.lat_accel_max_mps2 = 14.99805691663035;
+    config.action.conflict_time_gap_s = 4.46099635265941;
+    config.action.sigma_accel_mps2 = 1.0588212786043598;
+    config.action.sigma_yaw_rate_rps = 0.0901390348545601;
+    config.action.lookahead_min_m = 1.2403442180450495;
+    config.action.lookahead_time_s = 3.9866097453829377;
+    config.action.rollout_sigma_factor = 0.027861656080318334;
+    config.action.sampling_sigma_factor = 0.027861656080318334;
+    config.action.desired_speed_factor = 2.9681523245932495;
+    config.action.lateral_offset_time_s = 18.838277363481446;
+    config.action.rollout_accel_relax_s = 0.7637979286309026;
+    config.action.rollout_yaw_relax_s = 1.1861092255002865;
+    config.process_noise.x_m = 0.015391041488032236;
+    config.process_noise.y_m = 0.014421567045899968;
     return config;
   }
   std::string list;
