@@ -182,7 +182,10 @@ class Reader {
   template <class Target, class ForEach>
   void readGroup(const json& object, const std::string& pointer, Target& target, ForEach&& for_each) const {
     if (!object.is_object()) fail(pointer, "expected an object, got " + describe(object));
-    for (const auto& [key, value] : object.items()) {
+    for (const auto& item : object.items()) {
+      // Named references, not a structured binding: Clang 14 does not let lambdas capture one.
+      const std::string& key = item.key();
+      const json& value = item.value();
       bool found = false;
       for_each(target, [&](std::string_view name, auto& field) {
         if (name != key) return;
@@ -442,7 +445,9 @@ FilterConfig parseFilterConfig(std::string_view json_text, const std::string& so
     config = preset(name);
   }
 
-  for (const auto& [key, value] : document.items()) {
+  for (const auto& item : document.items()) {
+    const std::string& key = item.key();  // not a structured binding: captured below (Clang 14)
+    const json& value = item.value();
     if (key == "preset") continue;
     const std::string pointer = pointerTo("", key);
     bool found = false;

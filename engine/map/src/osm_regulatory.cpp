@@ -177,7 +177,10 @@ void OsmParser::applyRightOfWay(const Relation& element, bool all_way_stop,
                   " yield lanelet(s), expected one each; lines matched by proximity");
   // Simple, documented rule: a right_of_way line is a full stop when it is drawn as a stop line.
   const StopKind stop_kind = all_way_stop ? StopKind::KindDefault : StopKind::IfDrawnAsStopLine;
-  for (const auto& [lanelet, role] : members) {
+  for (const auto& member : members) {
+    // Named copies, not a structured binding: C++20 lets a lambda capture a binding, Clang 14 does not.
+    const auto& lanelet = member.first;
+    const RuleRole role = member.second;
     if (role == RuleRole::Priority) {
       addRule(*lanelet, element.id, kind, role, {}, stop_kind);
       continue;
