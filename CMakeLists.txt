@@ -15,6 +15,10 @@ option(INTERPLAY_BUILD_PYTHON "Build the Python module (when pybind11 and /usr/b
 
 # The static libraries go into the shared libinterplay and the Python module.
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# Hidden by default: libinterplay.so exports only what INTERPLAY_API marks (interplay/export.h).
+set(CMAKE_C_VISIBILITY_PRESET hidden)
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
 include(GNUInstallDirs)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -29,9 +29,13 @@ target_compile_features(interplay_shared PUBLIC cxx_std_20)
 list(JOIN _module_targets "," _whole)
 set_property(TARGET interplay_shared PROPERTY LINK_LIBRARY_OVERRIDE "WHOLE_ARCHIVE,${_whole}")
 target_link_libraries(interplay_shared PRIVATE interplay_engine interplay_warnings)
+# Hidden visibility keeps interplay's internals in; the version script also keeps in the standard
+# library's instantiations (default visibility in libstdc++'s headers).
+target_link_options(interplay_shared PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/api/libinterplay.map)
+set_property(TARGET interplay_shared APPEND PROPERTY LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/api/libinterplay.map)
 
 set(INTERPLAY_PUBLIC_HEADERS
-  core/include/interplay/types.hpp core/include/interplay/error.hpp
+  core/include/interplay/types.hpp core/include/interplay/error.hpp core/include/interplay/export.h
   api/include/interplay/engine.hpp api/include/interplay/interplay_c.h)
 install(FILES ${INTERPLAY_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/interplay)
 install(TARGETS interplay_shared EXPORT interplayTargets

@@ -19,6 +19,18 @@ set_target_properties(interplay_python PROPERTIES OUTPUT_NAME interplay
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_link_libraries(interplay_python PRIVATE interplay::engine interplay_warnings)
 
+# `cmake --install` puts the module under the prefix where the interpreter looks for packages:
+# lib/pythonX.Y/dist-packages for Debian's interpreter (on its sys.path for the default prefix
+# /usr/local), lib/pythonX.Y/site-packages for others. Another prefix needs PYTHONPATH.
+if(Python_SITEARCH MATCHES "dist-packages")
+  set(_py_packages dist-packages)
+else()
+  set(_py_packages site-packages)
+endif()
+set(INTERPLAY_PYTHON_INSTALL_DIR "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/${_py_packages}"
+    CACHE STRING "Where cmake --install puts the Python module, relative to the install prefix")
+install(TARGETS interplay_python LIBRARY DESTINATION ${INTERPLAY_PYTHON_INSTALL_DIR} COMPONENT python)
+
 if(INTERPLAY_BUILD_TESTS)
   # The pytest suite, with the module just built; skips when python3-pytest or numpy is missing.
   add_test(NAME python.pytest
@@ -27,4 +39,8 @@ if(INTERPLAY_BUILD_TESTS)
             INTERPLAY_SHARED_DATA_DIR=${CMAKE_SOURCE_DIR}/../shared/data
             bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/run_pytest.sh ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   set_tests_properties(python.pytest PROPERTIES SKIP_RETURN_CODE 77)
+  # The module as installed: `cmake --install` into a temporary prefix, imported from there.
+  add_test(NAME python.installed
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_installed.sh ${CMAKE_COMMAND} ${CMAKE_BINARY_DIR}
+            ${Python_EXECUTABLE} ${INTERPLAY_PYTHON_INSTALL_DIR})
 endif()

@@ -66,7 +66,8 @@ interplay_test_suite(sim USES sim SOURCES
   test_paper_scenes.cpp
   test_scaling.cpp)
 interplay_test_suite(api USES api SOURCES
-  test_engine.cpp)
+  test_engine.cpp
+  test_engine_threads.cpp)
 
 # The command-line program, end to end.
 add_test(NAME cli.map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_test.sh $<TARGET_FILE:interplay>)
@@ -78,6 +79,8 @@ add_test(NAME cli.scale COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_scal
 # `interplay view`, `eval --view` and the demo's page end to end: options, errors, no overwrite,
 # a self-contained page.
 add_test(NAME cli.view COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_view_cli.sh $<TARGET_FILE:interplay>)
+# Every command that writes files keeps an existing one unless --force is given.
+add_test(NAME cli.no_overwrite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_no_overwrite.sh $<TARGET_FILE:interplay>)
 
 # The embedding interfaces: the C ABI from a C program, the reference output for the pytest suite,
 # and an external consumer project built against `cmake --install` into a temporary prefix.
@@ -87,6 +90,8 @@ set_target_properties(interplay_c_api_test PROPERTIES C_STANDARD 99 C_STANDARD_R
 target_compile_options(interplay_c_api_test PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${INTERPLAY_WERROR}>:-Werror>)
 target_link_libraries(interplay_c_api_test PRIVATE interplay::interplay m)
 add_test(NAME c_api COMMAND interplay_c_api_test)
+# libinterplay.so exports the API only (hidden visibility, export macro, version script).
+add_test(NAME api.exports COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/api/check_exports.sh $<TARGET_FILE:interplay_shared>)
 
 add_executable(interplay_api_reference api/api_reference.cpp)
 target_link_libraries(interplay_api_reference PRIVATE interplay::api nlohmann_json::nlohmann_json interplay_warnings)

@@ -1,14 +1,17 @@
 #include "scale_command.hpp"
 
+#include "cli_common.hpp"
 #include "interplay/error.hpp"
 #include "interplay/sim/scaling.hpp"
 
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <sstream>
+#include <string>
+#include <vector>
 
 namespace interplay::cli {
 
@@ -18,14 +21,23 @@ struct ScaleCommand {
   ScaleOptions options;
   std::string json, csv, plot, markdown;
   bool progress = true;
+  bool force = false;
 };
 
-void writeFile(const std::string& path, const std::string& content) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw InputError(path + ": cannot be written");
-  out << content;
-  if (!out) throw InputError(path + ": write failed");
+// The JSON the plot script reads: --json, or one next to the plot when --json was not given.
+std::string plotJsonPath(const ScaleCommand& cmd) { return cmd.json.empty() ? cmd.plot + ".json" : cmd.json; }
+
+// Every file the run would write, checked before the study so that a refusal costs nothing.
+void refuseExistingOutputs(const ScaleCommand& cmd) {
+  if (cmd.force) return;
+  std::vector<std::string> outputs{cmd.json, cmd.csv, cmd.markdown, cmd.plot};
+  if (!cmd.plot.empty()) outputs.push_back(plotJsonPath(cmd));
+  for (const std::string& p : outputs)
+    if (!p.empty() && std::filesystem::exists(p))
+      throw InputError(p + ": exists; not overwritten (pass --force to replace it)");
 }
+
+void writeFile(const std::string& path, const std::string& content) { writeFileOnce(path, content, true); }
 
 void progressBar(std::size_t done, std::size_t total, const ScaleResult& next) {
   constexpr std::size_t kWidth = 30;
@@ -38,6 +50,7 @@ void progressBar(std::size_t done, std::size_t total, const ScaleResult& next) {
 }
 
 int run(const ScaleCommand& cmd) {
+  refuseExistingOutputs(cmd);
   const ScaleReport rep = runScaleStudy(cmd.options, cmd.progress ? ScaleProgress(progressBar) : ScaleProgress{});
   std::cout << toMarkdown(rep);
   std::cout << "wall time " << rep.wall_s << " s, " << rep.hardware_threads << " hardware threads, budget "
@@ -47,7 +60,7 @@ int run(const ScaleCommand& cmd) {
   if (!cmd.markdown.empty()) writeFile(cmd.markdown, toMarkdown(rep));
   if (!cmd.plot.empty()) {
     // The plot reads the JSON; write it next to the plot when --json was not given.
-    const std::string json_path = cmd.json.empty() ? cmd.plot + ".json" : cmd.json;
+    const std::string json_path = plotJsonPath(cmd);
     if (cmd.json.empty()) writeFile(json_path, toJson(rep) + "\n");
     if (std::system("/usr/bin/python3 -c 'import matplotlib' > /dev/null 2>&1") != 0) {
       std::cerr << "interplay scale: warning: plot skipped: /usr/bin/python3 with matplotlib not found "
@@ -84,6 +97,7 @@ std::function<int()> addScaleCommand(CLI::App& app) {
   sc->add_option("--csv", cmd->csv, "Write the results as CSV");
   sc->add_option("--markdown", cmd->markdown, "Write the results table as Markdown");
   sc->add_option("--plot", cmd->plot, "Draw ms per step against N for each K (PNG; needs /usr/bin/python3 with matplotlib)");
+  sc->add_flag("--force", cmd->force, "Overwrite the --json, --csv, --markdown and --plot files (and the plot's JSON) if they exist");
   sc->add_flag("!--no-progress", cmd->progress, "No progress bar on stderr");
   return [sc, cmd]() -> int { return *sc ? run(*cmd) : -1; };
 }

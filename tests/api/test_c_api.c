@@ -134,6 +134,13 @@ int main(void) {
   CHECK(fabs(points[14].t - 3.4) < 1e-9);
   free(points);
   free(modes);
+  /* A failed predict discards the previous prediction: nothing stale to read. */
+  CHECK(interplay_predict(e, -1.0, 0.0, 0) == INTERPLAY_INPUT_ERROR);
+  CHECK(interplay_prediction_modes(e, NULL, 0, &n_modes) == INTERPLAY_NO_RESULT);
+  CHECK(interplay_prediction_points(e, NULL, 0, &n_points) == INTERPLAY_NO_RESULT);
+  CHECK(contains(interplay_last_error(), "no prediction yet"));
+  CHECK(interplay_predict(e, 1.0, 0.0, 0) == INTERPLAY_OK);
+  CHECK(interplay_prediction_modes(e, NULL, 0, &n_modes) == INTERPLAY_OK && n_modes >= 3);
 
   /* Diagnostics and the latency budget. */
   CHECK(interplay_diagnostics_get(e, NULL) == INTERPLAY_NULL_ARGUMENT);
@@ -156,6 +163,19 @@ int main(void) {
   CHECK(interplay_update(e, 1.0, ids, states, NULL, 3) == INTERPLAY_INVALID_HANDLE);
   CHECK(interplay_destroy(NULL) == INTERPLAY_OK);
   CHECK(interplay_intentions(NULL, NULL, 0, &n) == INTERPLAY_NULL_ARGUMENT);
+
+  /* A destroyed handle stays dead after its slot and memory are reused by a new engine, and the
+   * new engine is untouched by calls through the old handle. */
+  one = run("{\"particles\": 100, \"seed\": 5}", 2);
+  CHECK(one != NULL && one != e);
+  CHECK(interplay_destroy(e) == INTERPLAY_INVALID_HANDLE);
+  CHECK(interplay_update(e, 1.0, ids, states, NULL, 3) == INTERPLAY_INVALID_HANDLE);
+  CHECK(interplay_intentions(one, NULL, 0, &n) == INTERPLAY_OK && n == 3);
+  CHECK(interplay_destroy(one) == INTERPLAY_OK);
+  CHECK(interplay_intentions(one, NULL, 0, &n) == INTERPLAY_INVALID_HANDLE);
+  /* A made-up handle is rejected, not dereferenced. */
+  CHECK(interplay_intentions((const interplay_engine*)(void*)&n, NULL, 0, &n) == INTERPLAY_INVALID_HANDLE);
+  CHECK(contains(interplay_last_error(), "not a live engine"));
 
   /* A 1-thread engine gives the same results as a 2-thread one. */
   one = run("{\"particles\": 300, \"threads\": 1, \"seed\": 5}", 6);

@@ -111,6 +111,29 @@ TEST(Engine, TimeBudgetLowersTheParticleCountAndOffRestoresIt) {
   EXPECT_EQ(e.diagnostics().particles, 400u);
 }
 
+TEST(Engine, TimeBudgetGrowsNBackByAQuarterPerFastUpdateUpToTheConfiguredN) {
+  Engine e(options(1));
+  e.setTimeBudget(1e-6, 50);
+  run(e, 2);
+  ASSERT_EQ(e.info().particles, 50u);
+  // A budget no update comes near: every update takes less than half of it, so N grows by a
+  // quarter (at least 1) per update, and stops at the configured 400.
+  e.setTimeBudget(1e6, 50);
+  const std::vector<std::size_t> expected{62, 77, 96, 120, 150, 187, 233, 291, 363, 400, 400};
+  std::vector<std::size_t> got;
+  for (std::size_t k = 0; k < expected.size(); ++k) {
+    const double t = 0.4 + 0.2 * static_cast<double>(k);
+    e.update(t, scene(t));
+    got.push_back(e.info().particles);
+    EXPECT_EQ(e.diagnostics().particles, k == 0 ? 50u : expected[k - 1]) << "the update ran with the previous N";
+  }
+  EXPECT_EQ(got, expected);
+  // And an over-budget update lowers it again.
+  e.setTimeBudget(1e-6, 50);
+  e.update(3.0, scene(3.0));
+  EXPECT_EQ(e.info().particles, 50u);
+}
+
 TEST(Engine, ChangingTheParticleCountIsDeterministic) {
   auto map = std::make_shared<const Map>(loadBuiltinMap("intersection4"));
   FilterConfig c = preset("paper");

@@ -1,5 +1,7 @@
 // The C ABI (interplay_c.h) over the Engine: every entry point catches every exception, maps it to
-// a status and keeps its message in a thread-local last-error string.
+// a status and keeps its message in a thread-local last-error string. A handle is not the engine's
+// address but a slot number and that slot's generation, so a destroyed handle stays invalid after
+// its slot is reused, and a handle that was never created is rejected without being dereferenced.
 
 #include "interplay/interplay_c.h"
 
@@ -7,10 +9,11 @@
 #include "interplay/error.hpp"
 
 #include <algorithm>
+#include <cstdint>
+#include <memory>
 #include <mutex>
 #include <new>
 #include <string>
-#include <unordered_set>
 #include <vector>
 
 // The results in the flat layout of the ABI, built once per update (intentions) and per predict,
@@ -49,9 +52,14 @@ struct interplay_engine {
     }
   }
 
-  void readPrediction(const interplay::ScenePrediction& p) {
+  void clearPrediction() {
+    predicted = false;
     modes.clear();
     points.clear();
+  }
+
+  void readPrediction(const interplay::ScenePrediction& p) {
+    clearPrediction();
     for (const auto& a : p.agents)
       for (const auto& m : a.modes) {
         modes.push_back({a.id, m.probability, points.size(), m.points.size(), m.left_map ? 1 : 0});
@@ -68,9 +76,33 @@ namespace {
 
 thread_local std::string last_error;
 
-// Live handles, so that a call after interplay_destroy is an error and not a crash.
+// The live engines by slot. A handle is (generation << 32) | (slot + 1); destroying an engine
+// bumps its slot's generation, so every handle to it is recognised as dead from then on.
+struct Slot {
+  std::unique_ptr<interplay_engine> engine;
+  std::uint32_t generation = 1;
+};
 std::mutex live_mutex;
-std::unordered_set<const interplay_engine*> live;
+std::vector<Slot> slots;
+std::vector<std::size_t> free_slots;
+
+static_assert(sizeof(std::uintptr_t) >= sizeof(std::uint64_t), "a handle holds a 32-bit slot and a 32-bit generation");
+
+std::uintptr_t handleBits(const interplay_engine* h) { return reinterpret_cast<std::uintptr_t>(h); }
+
+// The slot a handle names if it is live (under live_mutex), else nullptr.
+Slot* liveSlot(const interplay_engine* h) {
+  const std::uint64_t bits = handleBits(h);
+  const std::uint64_t slot = (bits & 0xffffffffu) - 1;
+  if ((bits & 0xffffffffu) == 0 || slot >= slots.size()) return nullptr;
+  Slot& s = slots[slot];
+  return s.engine && s.generation == static_cast<std::uint32_t>(bits >> 32) ? &s : nullptr;
+}
+
+interplay_engine* handleOf(std::size_t slot) {
+  const std::uint64_t bits = (static_cast<std::uint64_t>(slots[slot].generation) << 32) | (slot + 1);
+  return reinterpret_cast<interplay_engine*>(static_cast<std::uintptr_t>(bits));
+}
 
 interplay_status fail(interplay_status s, std::string message) {
   last_error = std::move(message);
@@ -95,11 +127,15 @@ interplay_status guarded(const char* what, F&& f) {
   }
 }
 
-interplay_status checkHandle(const char* what, const interplay_engine* e) {
-  if (e == nullptr) return fail(INTERPLAY_NULL_ARGUMENT, std::string(what) + ": engine is NULL");
+// Resolves a handle to its engine (the contract keeps interplay_destroy from overlapping calls on
+// the same engine, so the engine outlives the call once resolved).
+interplay_status resolve(const char* what, const interplay_engine* h, interplay_engine** out) {
+  if (h == nullptr) return fail(INTERPLAY_NULL_ARGUMENT, std::string(what) + ": engine is NULL");
   std::lock_guard<std::mutex> lock(live_mutex);
-  if (live.count(e) == 0)
+  Slot* s = liveSlot(h);
+  if (s == nullptr)
     return fail(INTERPLAY_INVALID_HANDLE, std::string(what) + ": not a live engine (destroyed, or never created)");
+  *out = s->engine.get();
   return INTERPLAY_OK;
 }
 
@@ -127,10 +163,11 @@ interplay_status copyOut(const char* what, const std::vector<T>& table, T* out, 
 
 // The same for a table of the engine, after checking the handle (`table` is only read then).
 template <class T, class Table>
-interplay_status readInto(const char* what, const interplay_engine* e, Table&& table, T* out, std::size_t capacity,
-                          std::size_t* count) {
-  if (const interplay_status s = checkHandle(what, e); s != INTERPLAY_OK) return s;
-  return copyOut(what, table(), out, capacity, count);
+interplay_status readInto(const char* what, const interplay_engine* handle, Table&& table, T* out,
+                          std::size_t capacity, std::size_t* count) {
+  interplay_engine* e = nullptr;
+  if (const interplay_status s = resolve(what, handle, &e); s != INTERPLAY_OK) return s;
+  return copyOut(what, table(*e), out, capacity, count);
 }
 
 interplay_status create(const char* what, const char* map, const char* config, bool config_is_file,
@@ -145,12 +182,18 @@ interplay_status create(const char* what, const char* map, const char* config, b
     o.map = map;
     if (config_is_file) o.config_file = config;
     else if (config != nullptr) o.config_json = config;
-    auto* e = new interplay_engine(interplay::Engine(o));
-    {
-      std::lock_guard<std::mutex> lock(live_mutex);
-      live.insert(e);
+    auto e = std::make_unique<interplay_engine>(interplay::Engine(o));
+    std::lock_guard<std::mutex> lock(live_mutex);
+    std::size_t slot = slots.size();
+    if (!free_slots.empty()) {
+      slot = free_slots.back();
+      free_slots.pop_back();
+    } else {
+      if (slot >= 0xffffffffu) throw std::bad_alloc();
+      slots.emplace_back();
     }
-    *out = e;
+    slots[slot].engine = std::move(e);
+    *out = handleOf(slot);
     return INTERPLAY_OK;
   });
 }
@@ -172,19 +215,23 @@ interplay_status interplay_create_from_config_file(const char* map, const char* 
 
 interplay_status interplay_destroy(interplay_engine* engine) {
   if (engine == nullptr) return INTERPLAY_OK;
+  std::unique_ptr<interplay_engine> doomed;
   {
     std::lock_guard<std::mutex> lock(live_mutex);
-    if (live.erase(engine) == 0)
-      return fail(INTERPLAY_INVALID_HANDLE, "interplay_destroy: not a live engine (destroyed twice?)");
+    Slot* s = liveSlot(engine);
+    if (s == nullptr) return fail(INTERPLAY_INVALID_HANDLE, "interplay_destroy: not a live engine (destroyed twice?)");
+    doomed = std::move(s->engine);
+    // A slot whose generation would wrap is retired rather than reused.
+    if (++s->generation != 0) free_slots.push_back(static_cast<std::size_t>(s - slots.data()));
   }
-  delete engine;
   return INTERPLAY_OK;
 }
 
 interplay_status interplay_update(interplay_engine* engine, double t_s, const int64_t* ids, const double* states,
                                   const double* sizes, size_t n) {
   const char* what = "interplay_update";
-  if (const interplay_status s = checkHandle(what, engine); s != INTERPLAY_OK) return s;
+  interplay_engine* e = nullptr;
+  if (const interplay_status s = resolve(what, engine, &e); s != INTERPLAY_OK) return s;
   if (n > 0 && (ids == nullptr || states == nullptr))
     return fail(INTERPLAY_NULL_ARGUMENT, std::string(what) + ": ids or states is NULL with n = " + std::to_string(n));
   return guarded(what, [&] {
@@ -200,50 +247,52 @@ interplay_status interplay_update(interplay_engine* engine, double t_s, const in
         z[i].width_m = sizes[2 * i + 1];
       }
     }
-    engine->engine.update(t_s, z);
-    engine->readIntentions();
+    e->engine.update(t_s, z);
+    e->readIntentions();
     return INTERPLAY_OK;
   });
 }
 
 interplay_status interplay_remove(interplay_engine* engine, int64_t id) {
-  if (const interplay_status s = checkHandle("interplay_remove", engine); s != INTERPLAY_OK) return s;
+  interplay_engine* e = nullptr;
+  if (const interplay_status s = resolve("interplay_remove", engine, &e); s != INTERPLAY_OK) return s;
   return guarded("interplay_remove", [&] {
-    engine->engine.remove(id);
-    engine->readIntentions();
+    e->engine.remove(id);
+    e->readIntentions();
     return INTERPLAY_OK;
   });
 }
 
 interplay_status interplay_intentions(const interplay_engine* engine, interplay_intention* out, size_t capacity,
                                       size_t* count) {
-  return readInto("interplay_intentions", engine, [&]() -> auto& { return engine->agents; }, out, capacity, count);
+  return readInto("interplay_intentions", engine, [](const interplay_engine& x) -> auto& { return x.agents; }, out, capacity, count);
 }
 
 interplay_status interplay_routes(const interplay_engine* engine, interplay_route* out, size_t capacity, size_t* count) {
-  return readInto("interplay_routes", engine, [&]() -> auto& { return engine->routes; }, out, capacity, count);
+  return readInto("interplay_routes", engine, [](const interplay_engine& x) -> auto& { return x.routes; }, out, capacity, count);
 }
 
 interplay_status interplay_route_lanes(const interplay_engine* engine, int64_t* out, size_t capacity, size_t* count) {
-  return readInto("interplay_route_lanes", engine, [&]() -> auto& { return engine->lanes; }, out, capacity, count);
+  return readInto("interplay_route_lanes", engine, [](const interplay_engine& x) -> auto& { return x.lanes; }, out, capacity, count);
 }
 
 interplay_status interplay_maneuvers(const interplay_engine* engine, interplay_maneuver* out, size_t capacity,
                                      size_t* count) {
-  return readInto("interplay_maneuvers", engine, [&]() -> auto& { return engine->maneuvers; }, out, capacity, count);
+  return readInto("interplay_maneuvers", engine, [](const interplay_engine& x) -> auto& { return x.maneuvers; }, out, capacity, count);
 }
 
 interplay_status interplay_maneuver_orders(const interplay_engine* engine, interplay_passing_order* out,
                                            size_t capacity, size_t* count) {
-  return readInto("interplay_maneuver_orders", engine, [&]() -> auto& { return engine->orders; }, out, capacity,
+  return readInto("interplay_maneuver_orders", engine, [](const interplay_engine& x) -> auto& { return x.orders; }, out, capacity,
                   count);
 }
 
 interplay_status interplay_route_probabilities(const interplay_engine* engine, int64_t id, double* out,
                                                size_t capacity, size_t* count) {
   const char* what = "interplay_route_probabilities";
-  if (const interplay_status s = checkHandle(what, engine); s != INTERPLAY_OK) return s;
-  for (const auto& it : engine->intentions)
+  interplay_engine* e = nullptr;
+  if (const interplay_status s = resolve(what, engine, &e); s != INTERPLAY_OK) return s;
+  for (const auto& it : e->intentions)
     if (it.id == id) {
       std::vector<double> p;
       for (const auto& r : it.routes) p.push_back(r.probability);
@@ -255,13 +304,15 @@ interplay_status interplay_route_probabilities(const interplay_engine* engine, i
 
 interplay_status interplay_predict(interplay_engine* engine, double horizon_s, double min_probability,
                                    size_t max_combinations) {
-  if (const interplay_status s = checkHandle("interplay_predict", engine); s != INTERPLAY_OK) return s;
+  interplay_engine* e = nullptr;
+  if (const interplay_status s = resolve("interplay_predict", engine, &e); s != INTERPLAY_OK) return s;
   return guarded("interplay_predict", [&] {
     interplay::PredictOptions o;
     o.horizon_s = horizon_s;
     o.min_probability = min_probability;
     o.max_combinations = max_combinations;
-    engine->readPrediction(engine->engine.predict(o));
+    e->clearPrediction();  // a failed predict leaves no stale result behind
+    e->readPrediction(e->engine.predict(o));
     return INTERPLAY_OK;
   });
 }
@@ -269,25 +320,28 @@ interplay_status interplay_predict(interplay_engine* engine, double horizon_s, d
 interplay_status interplay_prediction_modes(const interplay_engine* engine, interplay_mode* out, size_t capacity,
                                             size_t* count) {
   const char* what = "interplay_prediction_modes";
-  if (const interplay_status s = checkHandle(what, engine); s != INTERPLAY_OK) return s;
-  if (!engine->predicted) return fail(INTERPLAY_NO_RESULT, std::string(what) + ": no prediction yet (call interplay_predict)");
-  return copyOut(what, engine->modes, out, capacity, count);
+  interplay_engine* e = nullptr;
+  if (const interplay_status s = resolve(what, engine, &e); s != INTERPLAY_OK) return s;
+  if (!e->predicted) return fail(INTERPLAY_NO_RESULT, std::string(what) + ": no prediction yet (call interplay_predict)");
+  return copyOut(what, e->modes, out, capacity, count);
 }
 
 interplay_status interplay_prediction_points(const interplay_engine* engine, interplay_point* out, size_t capacity,
                                              size_t* count) {
   const char* what = "interplay_prediction_points";
-  if (const interplay_status s = checkHandle(what, engine); s != INTERPLAY_OK) return s;
-  if (!engine->predicted) return fail(INTERPLAY_NO_RESULT, std::string(what) + ": no prediction yet (call interplay_predict)");
-  return copyOut(what, engine->points, out, capacity, count);
+  interplay_engine* e = nullptr;
+  if (const interplay_status s = resolve(what, engine, &e); s != INTERPLAY_OK) return s;
+  if (!e->predicted) return fail(INTERPLAY_NO_RESULT, std::string(what) + ": no prediction yet (call interplay_predict)");
+  return copyOut(what, e->points, out, capacity, count);
 }
 
 interplay_status interplay_diagnostics_get(const interplay_engine* engine, interplay_diagnostics* out) {
   const char* what = "interplay_diagnostics_get";
-  if (const interplay_status s = checkHandle(what, engine); s != INTERPLAY_OK) return s;
+  interplay_engine* e = nullptr;
+  if (const interplay_status s = resolve(what, engine, &e); s != INTERPLAY_OK) return s;
   if (out == nullptr) return fail(INTERPLAY_NULL_ARGUMENT, std::string(what) + ": out is NULL");
   return guarded(what, [&] {
-    const interplay::FilterDiagnostics d = engine->engine.diagnostics();
+    const interplay::FilterDiagnostics d = e->engine.diagnostics();
     *out = {d.step, d.time_s, d.agents, d.particles, d.ess, d.reinjected, d.ms_hypotheses,
             d.ms_propagate, d.ms_weight, d.ms_resample, d.ms_total};
     return INTERPLAY_OK;
@@ -295,9 +349,10 @@ interplay_status interplay_diagnostics_get(const interplay_engine* engine, inter
 }
 
 interplay_status interplay_set_time_budget(interplay_engine* engine, double budget_ms, size_t min_particles) {
-  if (const interplay_status s = checkHandle("interplay_set_time_budget", engine); s != INTERPLAY_OK) return s;
+  interplay_engine* e = nullptr;
+  if (const interplay_status s = resolve("interplay_set_time_budget", engine, &e); s != INTERPLAY_OK) return s;
   return guarded("interplay_set_time_budget", [&] {
-    engine->engine.setTimeBudget(budget_ms, min_particles);
+    e->engine.setTimeBudget(budget_ms, min_particles);
     return INTERPLAY_OK;
   });
 }

@@ -6,7 +6,9 @@
 #include "interplay/predict/scene_predictor.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <string>
 
 #ifndef INTERPLAY_VERSION
 #define INTERPLAY_VERSION "0.0.0"
@@ -42,6 +44,9 @@ void checkBudget(double budget_ms, std::size_t min_particles) {
 }  // namespace
 
 struct Engine::Impl {
+  // The thread contract (engine.hpp), checked: queries in flight, and whether a change is.
+  std::atomic<int> queries{0};
+  std::atomic<bool> changing{false};
   std::shared_ptr<const Map> map;
   ScenePredictor predictor;
   std::size_t configured;
@@ -68,6 +73,51 @@ struct Engine::Impl {
   }
 };
 
+namespace {
+
+// A change (update, remove, setTimeBudget) that overlaps another change or a query is rejected,
+// and so is a query that overlaps a change; sequentially consistent atomics make at least one of
+// two overlapping calls see the other, so the data is never read and written at once.
+class ChangeGuard {
+ public:
+  ChangeGuard(std::atomic<int>& queries, std::atomic<bool>& changing, const char* what) : changing_(changing) {
+    if (changing_.exchange(true))
+      throw InputError(std::string("Engine::") + what + ": overlaps another update/remove/setTimeBudget on this "
+                       "Engine (one thread drives an Engine; engine.hpp)");
+    if (queries.load() > 0) {
+      changing_.store(false);
+      throw InputError(std::string("Engine::") + what + ": overlaps a query on this Engine from another thread "
+                       "(changes must not overlap queries; engine.hpp)");
+    }
+  }
+  ~ChangeGuard() { changing_.store(false); }
+  ChangeGuard(const ChangeGuard&) = delete;
+  ChangeGuard& operator=(const ChangeGuard&) = delete;
+
+ private:
+  std::atomic<bool>& changing_;
+};
+
+class QueryGuard {
+ public:
+  QueryGuard(std::atomic<int>& queries, const std::atomic<bool>& changing, const char* what) : queries_(queries) {
+    queries_.fetch_add(1);
+    if (changing.load()) {
+      queries_.fetch_sub(1);
+      throw InputError(std::string("Engine::") + what + ": overlaps an update/remove/setTimeBudget on this Engine "
+                       "from another thread (queries must not overlap changes; engine.hpp)");
+    }
+  }
+  ~QueryGuard() { queries_.fetch_sub(1); }
+  QueryGuard(const QueryGuard&) = delete;
+  QueryGuard& operator=(const QueryGuard&) = delete;
+
+ private:
+  std::atomic<int>& queries_;
+};
+
+}  // namespace
+
 Engine::Engine(const EngineOptions& options) : Engine(mapOf(options), options) {}
 
 Engine::Engine(std::shared_ptr<const Map> map, const EngineOptions& options) {
@@ -83,20 +133,46 @@ Engine::Engine(Engine&&) noexcept = default;
 Engine& Engine::operator=(Engine&&) noexcept = default;
 
 void Engine::update(double t_s, std::span<const Measurement> measurements) {
+  const ChangeGuard guard(impl_->queries, impl_->changing, "update");
   impl_->predictor.update(t_s, measurements);
   if (impl_->budget_ms > 0.0) impl_->adapt(impl_->predictor.filter().diagnostics().ms_total);
 }
 
-void Engine::remove(AgentId id) { impl_->predictor.remove(id); }
-std::vector<AgentIntention> Engine::intentions() const { return impl_->predictor.filter().intentions(); }
-std::vector<Combination> Engine::combinations() const { return impl_->predictor.filter().combinations(); }
-ScenePrediction Engine::predict(const PredictOptions& options) const { return impl_->predictor.predict(options); }
-FilterDiagnostics Engine::diagnostics() const { return impl_->predictor.filter().diagnostics(); }
-double Engine::time() const { return impl_->predictor.filter().time(); }
+void Engine::remove(AgentId id) {
+  const ChangeGuard guard(impl_->queries, impl_->changing, "remove");
+  impl_->predictor.remove(id);
+}
+
+std::vector<AgentIntention> Engine::intentions() const {
+  const QueryGuard guard(impl_->queries, impl_->changing, "intentions");
+  return impl_->predictor.filter().intentions();
+}
+
+std::vector<Combination> Engine::combinations() const {
+  const QueryGuard guard(impl_->queries, impl_->changing, "combinations");
+  return impl_->predictor.filter().combinations();
+}
+
+ScenePrediction Engine::predict(const PredictOptions& options) const {
+  const QueryGuard guard(impl_->queries, impl_->changing, "predict");
+  return impl_->predictor.predict(options);
+}
+
+FilterDiagnostics Engine::diagnostics() const {
+  const QueryGuard guard(impl_->queries, impl_->changing, "diagnostics");
+  return impl_->predictor.filter().diagnostics();
+}
+
+double Engine::time() const {
+  const QueryGuard guard(impl_->queries, impl_->changing, "time");
+  return impl_->predictor.filter().time();
+}
+
 const Map& Engine::map() const { return *impl_->map; }
 std::shared_ptr<const Map> Engine::sharedMap() const { return impl_->map; }
 
 EngineInfo Engine::info() const {
+  const QueryGuard guard(impl_->queries, impl_->changing, "info");
   const FilterConfig& c = impl_->predictor.filter().config();
   EngineInfo i;
   i.preset = c.preset;
@@ -111,12 +187,16 @@ EngineInfo Engine::info() const {
 
 void Engine::setTimeBudget(double budget_ms, std::size_t min_particles) {
   checkBudget(budget_ms, min_particles);
+  const ChangeGuard guard(impl_->queries, impl_->changing, "setTimeBudget");
   impl_->budget_ms = budget_ms;
   impl_->min_particles = min_particles;
   if (budget_ms == 0.0 && impl_->particles() != impl_->configured) impl_->predictor.setParticleCount(impl_->configured);
 }
 
-double Engine::timeBudget() const { return impl_->budget_ms; }
+double Engine::timeBudget() const {
+  const QueryGuard guard(impl_->queries, impl_->changing, "timeBudget");
+  return impl_->budget_ms;
+}
 
 const char* version() { return INTERPLAY_VERSION; }
 

@@ -10,8 +10,11 @@
 //   (shared with the caller when constructed from a loaded Map).
 // - Threads: one Engine per caller thread. update(), remove() and setTimeBudget() must not overlap
 //   with any other call on the same Engine; the const queries (intentions(), combinations(),
-//   predict(), diagnostics(), ...) may run concurrently with each other on one Engine. Engines
-//   share nothing, so different threads may drive different Engines at once.
+//   predict(), diagnostics(), time(), info(), timeBudget()) may run concurrently with each other
+//   on one Engine. A call that breaks this is detected and rejected, not undefined: it throws
+//   InputError ("... overlaps ...") without touching the Engine, and the call it overlapped
+//   completes normally (two overlapping calls may both be rejected). Engines share nothing, so
+//   different threads may drive different Engines at once.
 // - Parallel work runs inside the Engine's own tbb::task_arena with EngineOptions::threads
 //   workers, so the embedding application decides how many cores it gives away.
 // - Errors: every method throws interplay::Error (a std::runtime_error) with a one-line message
@@ -60,7 +63,7 @@ struct EngineInfo {
 };
 
 /// The engine: scene filter (intentions) and interactive predictor (rollouts) on one map.
-class Engine {
+class INTERPLAY_API Engine {
  public:
   /// Loads the map and the configuration. Throws interplay::Error (MapError, InputError) with the
   /// file, key or value at fault.
@@ -116,6 +119,6 @@ class Engine {
 };
 
 /// interplay's version, "MAJOR.MINOR.PATCH".
-const char* version();
+INTERPLAY_API const char* version();
 
 }  // namespace interplay

@@ -3,7 +3,9 @@
  *
  * - Every function returns an interplay_status; on failure interplay_last_error() gives a one-line
  *   message (thread-local, valid until the next failing call on the same thread). No function
- *   throws or aborts on bad input; the engine is unchanged after a failed call.
+ *   throws or aborts on bad input; the engine is unchanged after a failed call, except that a
+ *   failed interplay_predict discards the previous prediction (the reading functions then give
+ *   INTERPLAY_NO_RESULT rather than a stale result).
  * - Units and frames: metres in the map's frame, radians counter-clockwise from +x, m/s, seconds.
  * - Ownership: interplay_create* allocates an engine that the caller releases with
  *   interplay_destroy (NULL is allowed). Output goes into caller-provided buffers: pass NULL and
@@ -12,11 +14,15 @@
  *   update describe that update; prediction results describe the last interplay_predict.
  * - Threads: one engine per caller thread; the reading functions may run concurrently on one
  *   engine, but not with interplay_update, interplay_predict, interplay_remove or
- *   interplay_set_time_budget on it. Handles that were destroyed are recognised
- *   (INTERPLAY_INVALID_HANDLE) as long as the address has not been handed out again.
+ *   interplay_set_time_budget on it, nor interplay_destroy with any call on it. A handle is an
+ *   opaque token, never an address: a destroyed handle stays INTERPLAY_INVALID_HANDLE for good,
+ *   even after its engine's memory and slot are reused (a generation counter), and a made-up
+ *   handle is rejected without being dereferenced.
  */
 #ifndef INTERPLAY_C_H
 #define INTERPLAY_C_H
+
+#include "interplay/export.h"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -94,55 +100,56 @@ typedef struct interplay_diagnostics {
 } interplay_diagnostics;
 
 /* "MAJOR.MINOR.PATCH"; never NULL. */
-const char* interplay_version(void);
+INTERPLAY_API const char* interplay_version(void);
 
 /* The message of the last failed call on this thread ("" when none); never NULL. */
-const char* interplay_last_error(void);
+INTERPLAY_API const char* interplay_last_error(void);
 
 /* Creates an engine. map: "builtin:NAME", a .osm or a .json map file (OSM origin (0, 0)).
  * config_json: JSON text as in docs/config.md (NULL or "" = the "paper" preset); unknown keys are
  * rejected with the key's name. The thread count is the config's "threads" (0 = all cores). */
-interplay_status interplay_create(const char* map, const char* config_json, interplay_engine** out);
+INTERPLAY_API interplay_status interplay_create(const char* map, const char* config_json, interplay_engine** out);
 /* The same with the configuration read from a JSON file. */
-interplay_status interplay_create_from_config_file(const char* map, const char* config_path, interplay_engine** out);
+INTERPLAY_API interplay_status interplay_create_from_config_file(const char* map, const char* config_path, interplay_engine** out);
 /* Releases the engine; NULL is a no-op, a handle that is not live gives INTERPLAY_INVALID_HANDLE. */
-interplay_status interplay_destroy(interplay_engine* engine);
+INTERPLAY_API interplay_status interplay_destroy(interplay_engine* engine);
 
 /* One update with n measurements of time t_s: ids[n], states[4 n] = x, y, theta, v per agent
  * (row-major), sizes[2 n] = length, width per agent or NULL for 4.5 m x 1.8 m. With n = 0 the
  * arrays may be NULL. */
-interplay_status interplay_update(interplay_engine* engine, double t_s, const int64_t* ids, const double* states,
+INTERPLAY_API interplay_status interplay_update(interplay_engine* engine, double t_s, const int64_t* ids, const double* states,
                                   const double* sizes, size_t n);
 /* Drops a tracked agent at once. */
-interplay_status interplay_remove(interplay_engine* engine, int64_t id);
+INTERPLAY_API interplay_status interplay_remove(interplay_engine* engine, int64_t id);
 
 /* Intentions of the last update (size-query pattern, see above). */
-interplay_status interplay_intentions(const interplay_engine* engine, interplay_intention* out, size_t capacity,
+INTERPLAY_API interplay_status interplay_intentions(const interplay_engine* engine, interplay_intention* out, size_t capacity,
                                       size_t* count);
-interplay_status interplay_routes(const interplay_engine* engine, interplay_route* out, size_t capacity, size_t* count);
-interplay_status interplay_route_lanes(const interplay_engine* engine, int64_t* out, size_t capacity, size_t* count);
-interplay_status interplay_maneuvers(const interplay_engine* engine, interplay_maneuver* out, size_t capacity,
+INTERPLAY_API interplay_status interplay_routes(const interplay_engine* engine, interplay_route* out, size_t capacity, size_t* count);
+INTERPLAY_API interplay_status interplay_route_lanes(const interplay_engine* engine, int64_t* out, size_t capacity, size_t* count);
+INTERPLAY_API interplay_status interplay_maneuvers(const interplay_engine* engine, interplay_maneuver* out, size_t capacity,
                                      size_t* count);
-interplay_status interplay_maneuver_orders(const interplay_engine* engine, interplay_passing_order* out,
+INTERPLAY_API interplay_status interplay_maneuver_orders(const interplay_engine* engine, interplay_passing_order* out,
                                            size_t capacity, size_t* count);
 /* The route probabilities of one agent, in route order (size-query pattern). */
-interplay_status interplay_route_probabilities(const interplay_engine* engine, int64_t id, double* out,
+INTERPLAY_API interplay_status interplay_route_probabilities(const interplay_engine* engine, int64_t id, double* out,
                                                size_t capacity, size_t* count);
 
 /* Rolls out every combination from the last update to horizon_s (a positive multiple of dt_s),
  * skipping combinations below min_probability and keeping at most max_combinations (0 = all);
- * the result is kept in the engine for the reading functions below. */
-interplay_status interplay_predict(interplay_engine* engine, double horizon_s, double min_probability,
+ * the result is kept in the engine for the reading functions below. On failure the previous
+ * result is discarded (interplay_prediction_modes/points give INTERPLAY_NO_RESULT). */
+INTERPLAY_API interplay_status interplay_predict(interplay_engine* engine, double horizon_s, double min_probability,
                                    size_t max_combinations);
-interplay_status interplay_prediction_modes(const interplay_engine* engine, interplay_mode* out, size_t capacity,
+INTERPLAY_API interplay_status interplay_prediction_modes(const interplay_engine* engine, interplay_mode* out, size_t capacity,
                                             size_t* count);
-interplay_status interplay_prediction_points(const interplay_engine* engine, interplay_point* out, size_t capacity,
+INTERPLAY_API interplay_status interplay_prediction_points(const interplay_engine* engine, interplay_point* out, size_t capacity,
                                              size_t* count);
 
-interplay_status interplay_diagnostics_get(const interplay_engine* engine, interplay_diagnostics* out);
+INTERPLAY_API interplay_status interplay_diagnostics_get(const interplay_engine* engine, interplay_diagnostics* out);
 
 /* Latency control (off by default): see Engine::setTimeBudget in engine.hpp. budget_ms 0 = off. */
-interplay_status interplay_set_time_budget(interplay_engine* engine, double budget_ms, size_t min_particles);
+INTERPLAY_API interplay_status interplay_set_time_budget(interplay_engine* engine, double budget_ms, size_t min_particles);
 
 #ifdef __cplusplus
 }

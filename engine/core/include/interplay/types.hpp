@@ -8,6 +8,8 @@
 // with their maps at origin (0, 0)), headings in radians counter-clockwise from +x, speeds in m/s,
 // times in seconds on the caller's clock.
 
+#include "interplay/export.h"
+
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -43,7 +45,7 @@ enum class Influence : std::uint8_t {
 inline constexpr std::size_t kInfluenceCount = 8;
 
 /// Lower-case name of an influence ("free", "vehicle_dynamics", ...).
-const char* toString(Influence influence);
+INTERPLAY_API const char* toString(Influence influence);
 
 /// Why one action was taken: the binding influence, the mean acceleration taken (m/s^2), the
 /// binding bound's value, and, where the influence has one, the other agent and the arc length
