@@ -3,6 +3,8 @@
 # are already installed are left alone, and apt-get is not called at all when nothing is missing.
 # chromium (with a font for its text) runs the browser test of `interplay view` headless; the test
 # drives it over the DevTools protocol from Python's standard library, so nothing comes from npm.
+# clang and its runtimes (libclang-rt-dev: ASan, UBSan, TSan, libFuzzer) are the second compiler
+# and the sanitizer builds (tools/sanitize.sh).
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
@@ -10,6 +12,7 @@ packages=(
   libpugixml-dev libgeographiclib-dev nlohmann-json3-dev libcli11-dev librandom123-dev
   python3 python3-matplotlib python3-dev python3-numpy python3-pytest pybind11-dev
   chromium fonts-liberation
+  clang libclang-rt-dev
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -103,7 +103,8 @@ TEST(Engine, TimeBudgetLowersTheParticleCountAndOffRestoresIt) {
   EXPECT_EQ(e.diagnostics().particles, 50u);
   EXPECT_GT(e.diagnostics().ms_total, 0.0);
   double sum = 0.0;
-  for (const auto& r : e.intentions()[0].routes) sum += r.probability;
+  const std::vector<AgentIntention> intentions = e.intentions();  // not a temporary in the range-for
+  for (const auto& r : intentions[0].routes) sum += r.probability;
   EXPECT_NEAR(sum, 1.0, 1e-9);
   e.setTimeBudget(0.0);
   EXPECT_EQ(e.info().particles, 400u);
