@@ -113,7 +113,9 @@ TEST(EngineThreads, ChangeOverlappingAQueryIsRejectedAndLeavesTheEngineUnchanged
   int accepted = 0, rejected = 0;
   double t = 0.4;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (rejected < 20 && std::chrono::steady_clock::now() < deadline) {
+  // Until 20 updates were rejected and at least one prediction got through (under ThreadSanitizer
+  // one prediction takes longer than 20 attempts).
+  while ((rejected < 20 || predictions.load() == 0) && std::chrono::steady_clock::now() < deadline) {
     const double before = e.time();  // only this thread changes the Engine: never rejected
     try {
       e.update(t + 0.2, scene(t + 0.2));
