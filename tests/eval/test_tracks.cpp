@@ -79,6 +79,18 @@ TEST(TrackReader, BrokenCopyOfTheSharedSampleNamesFileAndLine) {
   std::filesystem::remove(path);
 }
 
+TEST(TrackReader, FrameIdsNearTheIntegerRangeAreAnErrorNotAnOverflow) {
+  // Found by fuzz_track_csv: frame_id * 100 ms overflowed int64 (undefined behaviour).
+  try {
+    parse(std::string(kHeader) + "1,177777777777777777,100,car,1,2,0,0,0,4.5,1.8\n");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("t.csv:2: frame_id 177777777777777777 or timestamp_ms 100 out of range"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(TrackReader, FramesMayStartAtZeroAndColumnsMayBeReordered) {
   const TrackFile f = parse(
       "frame_id,track_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width,extra\n"

@@ -200,7 +200,12 @@ TrackFile parseTrackCsv(std::istream& in, const std::string& name) {
   // Timestamps: frame_id * period + a constant offset (INTERACTION: 100 ms per frame).
   std::optional<std::int64_t> offset;
   for (const Row& r : vehicle_rows) {
-    const std::int64_t o = r.timestamp_ms - r.frame * file.frame_period_ms;
+    // Checked arithmetic: a frame id or timestamp near the int64 range must be an error, not UB.
+    std::int64_t scaled = 0, o = 0, drift = 0;
+    if (__builtin_mul_overflow(r.frame, file.frame_period_ms, &scaled) || __builtin_sub_overflow(r.timestamp_ms, scaled, &o) ||
+        (offset && __builtin_sub_overflow(o, *offset, &drift)))
+      throw InputError(parser->where(r.line) + ": frame_id " + std::to_string(r.frame) + " or timestamp_ms " +
+                       std::to_string(r.timestamp_ms) + " out of range");
     if (!offset) offset = o;
     if (std::llabs(o - *offset) > 1)
       throw InputError(parser->where(r.line) + ": timestamp_ms " + std::to_string(r.timestamp_ms) + " does not match frame_id " +
