@@ -79,7 +79,7 @@ void SceneFilter::Impl::computeIntentions() {
       ManeuverBits mask = 0;
       if (k != ParticleStore::kNoRoute && k < pr.size()) {
         pr[k] += w[n];
-        mask = a.relevant[k];
+        mask = k < a.relevant.size() ? a.relevant[k] : 0;  // relevance is set after the routes change
       }
       const std::pair<ManeuverBits, ManeuverBits> mkey{mask, store.maneuver[idx] & mask};
       if (hit >= man.size() || man[hit].first != mkey) {
