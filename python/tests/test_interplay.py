@@ -196,3 +196,35 @@ def test_replays_an_interaction_track_file():
     assert probs, "no vehicle tracked"
     for p in probs.values():
         assert abs(p.sum() - 1.0) < 1e-9 or p.size == 0
+
+
+INFLUENCES = {"free", "vehicle_dynamics", "speed_limit", "curvature", "stop_line", "preceding",
+              "conflict_after", "conflict_before"}
+
+
+def test_explanations_and_influences(engine):
+    # Every mode explains each of its points; the filter's influences are probability shares.
+    p = engine.predict(horizon_s=2.0)
+    probs, points, _ = p.modes(1)
+    ex = p.explanations(1)
+    assert len(ex) == probs.shape[0]
+    for mode in ex:
+        assert len(mode["steps"]) == points.shape[1]
+        for step in mode["steps"]:
+            assert step["influence"] in INFLUENCES
+            assert math.isfinite(step["accel"])
+            assert step["other"] is None or step["other"] in (2, 3)
+    for a in engine.intentions():
+        shares = a["influences"]
+        assert shares and all(s["influence"] in INFLUENCES for s in shares)
+        assert abs(sum(s["share"] for s in shares) - 1.0) < 1e-9
+
+
+def test_fitted_preset_splits_modes_into_variants():
+    e = run(interplay.Engine("builtin:intersection4", config={"preset": "fitted", "particles": 300}, threads=1), 6)
+    p = e.predict(horizon_s=3.0)
+    probs, _, _ = p.modes(1)
+    variants = [m["variant"] for m in p.explanations(1)]
+    assert set(variants) <= {"nominal", "slow", "fast", "waits"}
+    assert variants[0] == "nominal"
+    assert abs(probs.sum() - 1.0) < 1e-9
