@@ -566,7 +566,8 @@ TEST(OsmParse, StopSignNamedBySignCodeOrSignTypeTag) {
   // A US sign code on the sign, and an element without a refers subtype that names the sign itself.
   const OsmText us = stopSignCrossing(
       OsmText::tag("subtype", "usR1-1") + OsmText::tag("type", "traffic_sign"), "", true);
-  const LaneRule* rule = findRule(laneById(parseOsmMap(us.str(), "us.osm"), 20), 60);
+  const Map us_map = parseOsmMap(us.str(), "us.osm");  // the rule points into it: keep it alive
+  const LaneRule* rule = findRule(laneById(us_map, 20), 60);
   ASSERT_NE(rule, nullptr);
   EXPECT_EQ(rule->kind, RuleKind::StopSign);
   const OsmText tagged =
@@ -586,7 +587,8 @@ TEST(OsmParse, StopSignNamedBySignCodeOrSignTypeTag) {
   const OsmText both = stopSignCrossing(
       OsmText::tag("subtype", "jp330") + OsmText::tag("type", "traffic_sign"),
       OsmText::tag("sign_type", "stop_sign"), true);
-  rule = findRule(laneById(parseOsmMap(both.str(), "jp.osm"), 20), 60);
+  const Map jp_map = parseOsmMap(both.str(), "jp.osm");
+  rule = findRule(laneById(jp_map, 20), 60);
   ASSERT_NE(rule, nullptr);
   EXPECT_EQ(rule->kind, RuleKind::StopSign);
 }
