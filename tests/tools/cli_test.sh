@@ -119,5 +119,25 @@ else
   echo "cli: eval end-to-end checks skipped: no shared data at $shared"
 fi
 
+# fit on the synthetic scene: writes a configuration eval accepts, never overwrites unasked, clear errors.
+"$bin" fit --map builtin:intersection4 --tracks "$tmp/scene.csv" --no-tempering --max-evaluations 30 --no-progress \
+  --out "$tmp/fitted.json" --report "$tmp/fit_report.json" > "$tmp/fit.txt" 2> "$tmp/err.txt"
+check "fit exits 0" test $? -eq 0
+check "fit wrote a configuration" grep -q '"desired_speed_factor"' "$tmp/fitted.json"
+check "fit report has the stages" grep -q '"lane keeping"' "$tmp/fit_report.json"
+"$bin" eval --map builtin:intersection4 --tracks "$tmp/scene.csv" --models interactive --particles 100 \
+  --config "$tmp/fitted.json" --no-progress > /dev/null 2> "$tmp/err.txt"
+check "eval accepts the fitted configuration" test $? -eq 0
+cp "$tmp/fitted.json" "$tmp/fitted.before"
+"$bin" fit --map builtin:intersection4 --tracks "$tmp/scene.csv" --no-tempering --max-evaluations 30 --no-progress \
+  --out "$tmp/fitted.json" > /dev/null 2> "$tmp/err.txt"
+check "fit refuses an existing --out" test $? -ne 0
+check "fit names the existing file" grep -q "fitted.json" "$tmp/err.txt"
+check "fit kept the existing file" cmp -s "$tmp/fitted.json" "$tmp/fitted.before"
+"$bin" fit --tracks "$tmp/scene.csv" --map builtin:intersection4 --out "$tmp/x.json" > /dev/null 2> "$tmp/err.txt"
+check "fit: --tracks before --map is an error" grep -q "before any --map" "$tmp/err.txt"
+"$bin" fit --map builtin:intersection4 --tracks "$tmp/missing.csv" --out "$tmp/y.json" > /dev/null 2> "$tmp/err.txt"
+check "fit: a missing track file is named" grep -q "missing.csv" "$tmp/err.txt"
+
 echo "cli: $passes passed, $failures failed"
 test "$failures" -eq 0
