@@ -379,3 +379,23 @@ TEST(SceneFilter, InfluencesExplainTheFiltersActionsAndTemperingKeepsMoreParticl
       EXPECT_LT(s.mean_accel_mps2, -0.5) << "yielding brakes";
     }
 }
+
+TEST(SceneFilter, UpdatesWithoutMeasurementsBeforeTheFirstAgentAreFine) {
+  // Found by fuzz_c_api: an update with no measurement on a fresh filter read particles the store
+  // did not have (undefined behaviour) and then threw from the resampling (an internal error).
+  const auto map = intersection();
+  SceneFilter f(map, precise());
+  EXPECT_NO_THROW(f.update(0.0, {}));
+  EXPECT_NO_THROW(f.update(0.2, {}));
+  EXPECT_TRUE(f.intentions().empty());
+  f.setParticleCount(200);  // while nothing is tracked: the store is sized at the first agent
+  EXPECT_NO_THROW(f.update(0.4, {}));
+  const auto script = leftTurnScene(*map);
+  f.update(0.6, test::measure(script, 0.6));
+  const auto it = f.intentions();
+  ASSERT_EQ(it.size(), 2u);
+  double sum = 0.0;
+  for (const RouteBelief& r : it[0].routes) sum += r.probability;
+  EXPECT_NEAR(sum, 1.0, 1e-9);
+  EXPECT_EQ(f.particles().particles(), 200u);
+}

@@ -42,12 +42,16 @@ void SceneFilter::Impl::computeIntentions() {
   // Element-wise work and per-agent marginals run in parallel; every sum still runs over the
   // particles in index order, so the results do not depend on the thread count.
   intentions.assign(agents.size(), AgentIntention{});
-  joint_w.resize(N());
+  // The store's own particle count, not the configured N: before the first agent (or after a
+  // particle-count change made while no agent was tracked) the store is not yet sized for N, and an
+  // update without measurements still computes (empty) intentions (found by fuzz_c_api).
+  const std::size_t P = store.particles();
+  joint_w.resize(P);
   std::vector<double>& w = joint_w;
   joint_source = &store;
   cos_theta.resize(store.theta.size());
   sin_theta.resize(store.theta.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, P, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t n = r.begin(); n != r.end(); ++n) {
       w[n] = std::exp(store.log_weight[n]);
       for (const AgentTrack& a : agents) {
@@ -70,7 +74,7 @@ void SceneFilter::Impl::computeIntentions() {
     std::size_t hit = 0;
     double sx = 0, sy = 0, sc = 0, ss = 0, sv = 0;
     std::array<double, kInfluenceCount> kind_w{}, kind_a{};
-    for (std::size_t n = 0; n < N(); ++n) {
+    for (std::size_t n = 0; n < P; ++n) {
       const std::size_t idx = store.at(a.slot, n);
       const std::size_t kind = std::min<std::size_t>(store.influence[idx], kInfluenceCount - 1);
       kind_w[kind] += w[n];
@@ -119,7 +123,7 @@ void SceneFilter::Impl::computeIntentions() {
   // (which allocated per combination: most of the step's time once K and N are large). Sums run
   // over each group's particles in index order and the groups are ordered by key, then stably by
   // probability, exactly as the map did, so the result is unchanged.
-  const std::size_t A = agents.size(), W3 = 3 * A, n_total = N();
+  const std::size_t A = agents.size(), W3 = 3 * A, n_total = P;
   joint_keys.resize(n_total * W3);
   joint_hash.resize(n_total);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_total, 1024), [&](const tbb::blocked_range<std::size_t>& range) {

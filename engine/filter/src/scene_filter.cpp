@@ -164,6 +164,14 @@ void SceneFilter::Impl::step_(double t_s, std::span<const Measurement> ms, std::
   if (entered) rebuildTables();  // so that tables() marks the new agents active
   diag.ms_hypotheses += msSince(t0);
 
+  // Nothing tracked yet (updates without measurements before the first agent): no particles to
+  // weight or resample; the (empty) intentions are still current (found by fuzz_c_api).
+  if (store.particles() == 0) {
+    diag.ess = 0.0;
+    computeIntentions();
+    return;
+  }
+
   // Weighting.
   t0 = Clock::now();
   std::vector<kernels::AgentMeasurement> z(slot_used.size());
