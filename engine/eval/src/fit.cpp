@@ -4,7 +4,9 @@
 #include "interplay/eval/evaluation.hpp"
 #include "interplay/filter/scene_tables_build.hpp"
 #include "interplay/kernels/action_bounds.hpp"
+#include "interplay/core/geometry.hpp"
 #include "interplay/kernels/propagate.hpp"
+#include "interplay/predict/mode_variants.hpp"
 #include "interplay/routing/lane_matching.hpp"
 #include "interplay/routing/route_search.hpp"
 #include "interplay/eval/true_route.hpp"
@@ -100,12 +102,8 @@ using kernels::ManeuverBits;
 using kernels::ParticleStore;
 using kernels::SceneTables;
 
-constexpr double kLookahead_m = 120.0;    // the filter's table extension (route_hypotheses.cpp)
 constexpr double kFutureWindow_s = 10.0;  // how far ahead passing orders are read
-constexpr double kStartSpeed_mps = 0.5;   // standing below this (the predictor's kStandingSpeed_mps)
 constexpr double kPersistWindow_s = 3.0;  // the persistent part of the residual: mean over this
-
-double wrapPi(double a) { return std::remainder(a, 2.0 * std::numbers::pi); }
 
 // One vehicle at one step with everything its action's likelihood needs.
 struct Sample {
@@ -176,9 +174,9 @@ void addFile(const FitFile& file, const FilterConfig& cfg, Dataset& data) {
       ++data.vehicle_steps;
       const TrackPoint& p = va.track->points[va.index];
       const TrackPoint& q = va.track->points[va.index + static_cast<std::size_t>(frames_per_step)];
-      if (p.speed() < kStartSpeed_mps) {
+      if (p.speed() < kStandingSpeed_mps) {
         data.standing_s += dt;
-        if (q.speed() >= kStartSpeed_mps) ++data.starts;
+        if (q.speed() >= kStandingSpeed_mps) ++data.starts;
       }
       const auto matches = matchLanes(map, {p.x, p.y}, p.psi_rad, lm);
       if (matches.empty()) {
@@ -197,7 +195,7 @@ void addFile(const FitFile& file, const FilterConfig& cfg, Dataset& data) {
         continue;
       }
       const Route& r = rs.routes[m.consistent.front()];
-      routes.push_back(extendRoute(map, r, r.start_s_m + std::max(kLookahead_m, cfg.route_horizon_m)));
+      routes.push_back(extendRoute(map, r, r.start_s_m + std::max(detail::kTableLookahead_m, cfg.route_horizon_m)));
       kept.push_back(va);
     }
     if (kept.empty()) continue;
@@ -259,7 +257,7 @@ void addFile(const FitFile& file, const FilterConfig& cfg, Dataset& data) {
       smp.slot = static_cast<std::uint16_t>(i);
       smp.id = tr.id;
       smp.accel = (q.speed() - p.speed()) / dt;
-      smp.yaw_rate = wrapPi(q.psi_rad - p.psi_rad) / dt;
+      smp.yaw_rate = wrapAngle(q.psi_rad - p.psi_rad) / dt;
       const kernels::Kinematics k =
           kernels::integrate({p.x, p.y, p.psi_rad, p.speed()}, smp.accel, smp.yaw_rate, dt);
       smp.pos_residual_x = q.x - k.x;
@@ -402,6 +400,37 @@ std::string edgeNotes(const kernels::ActionParams& a, const BoundedParam (&ps)[N
   return out;
 }
 
+void refreshAllCurves(std::vector<Step>& steps, const kernels::ActionParams& params) {
+  tbb::parallel_for(std::size_t{0}, steps.size(), [&](std::size_t k) { kernels::refreshCurves(steps[k].tables, params); });
+}
+
+// One maximum-likelihood stage: Nelder-Mead over the parameters `ps` from `start`, where ll(params)
+// is the summed log-likelihood of the samples; the fitted parameters go to `fitted`.
+template <std::size_t K, class LogLikelihood>
+FitStage likelihoodStage(const std::string& name, const kernels::ActionParams& start, const BoundedParam (&ps)[K],
+                         std::size_t samples, const FitOptions& options, LogLikelihood&& ll, kernels::ActionParams& fitted) {
+  const double n = static_cast<double>(samples);
+  std::size_t calls = 0;
+  const auto nll = [&](const std::vector<double>& u) {  // per sample, so the simplex tolerance is relative
+    if (++calls % 10 == 0 && options.progress)
+      options.progress(name, std::min(1.0, static_cast<double>(calls) / static_cast<double>(options.max_evaluations)));
+    return -ll(fromUnbounded(start, u, ps)) / n;
+  };
+  FitStage st;
+  st.name = name;
+  st.samples = samples;
+  st.loglik_before = ll(start);
+  const std::vector<double> u = fit_detail::nelderMead(nll, toUnbounded(start, ps), 0.5, options.max_evaluations, 1e-7, st.evaluations);
+  fitted = fromUnbounded(start, u, ps);
+  st.loglik_after = -nll(u) * n;
+  const std::vector<double> se = standardErrors(nll, u, ps);
+  for (std::size_t i = 0; i < K; ++i)
+    st.parameters.push_back({ps[i].key, start.*(ps[i].field), fitted.*(ps[i].field), se[i] / std::sqrt(n)});
+  st.note = "standard errors from the Hessian's diagonal; consecutive samples are correlated, so they are lower bounds";
+  if (const std::string edges = edgeNotes(fitted, ps); !edges.empty()) st.note += "; " + edges;
+  return st;
+}
+
 }  // namespace
 
 FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options) {
@@ -428,64 +457,21 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
 
   // --- 1. the action model by maximum likelihood of the recorded accelerations.
   const kernels::ActionParams start_action = cfg.action;
-  std::size_t calls = 0;
-  const auto accel_ll = [&](const kernels::ActionParams& a) {
+  report.stages.push_back(likelihoodStage("action", start_action, kActionParams, n_samples, options, [&](const kernels::ActionParams& a) {
     return sumOverSamples(data.steps, a, true, [&](const Step&, const Sample& s, const ModelAction& m) {
       return logNormal(clippedAccel(s, a), m.accel, a.sigma_accel_mps2);
     });
-  };
-  const auto accel_nll = [&](const std::vector<double>& u) {
-    if (++calls % 10 == 0) progress("action model", std::min(1.0, static_cast<double>(calls) / static_cast<double>(options.max_evaluations)));
-    return -accel_ll(fromUnbounded(start_action, u, kActionParams)) / N;
-  };
-  {
-    FitStage st;
-    st.name = "action";
-    st.samples = n_samples;
-    st.loglik_before = accel_ll(start_action);
-    const std::vector<double> u0 = toUnbounded(start_action, kActionParams);
-    const std::vector<double> u = fit_detail::nelderMead(accel_nll, u0, 0.5, options.max_evaluations, 1e-7, st.evaluations);
-    cfg.action = fromUnbounded(start_action, u, kActionParams);
-    st.loglik_after = -accel_nll(u) * N;
-    const std::vector<double> se = standardErrors(accel_nll, u, kActionParams);
-    for (std::size_t i = 0; i < std::size(kActionParams); ++i)
-      st.parameters.push_back({kActionParams[i].key, start_action.*(kActionParams[i].field), cfg.action.*(kActionParams[i].field),
-                               se[i] / std::sqrt(N)});  // nll is per sample
-    st.note = "standard errors from the Hessian's diagonal; consecutive samples are correlated, so they are lower bounds";
-    if (const std::string edges = edgeNotes(cfg.action, kActionParams); !edges.empty()) st.note += "; " + edges;
-    report.stages.push_back(std::move(st));
-  }
-  // Curve speeds for the fitted a_lat / desired speed from here on.
-  sumOverSamples(data.steps, cfg.action, true, [](const Step&, const Sample&, const ModelAction&) { return 0.0; });
+  }, cfg.action));
+  // The curve speeds of the fitted a_lat and desired speed from here on.
+  refreshAllCurves(data.steps, cfg.action);
 
   // --- 2. lane keeping by maximum likelihood of the recorded yaw rates.
   const kernels::ActionParams after_accel = cfg.action;
-  calls = 0;
-  const auto yaw_ll = [&](const kernels::ActionParams& a) {
+  report.stages.push_back(likelihoodStage("lane keeping", after_accel, kYawParams, n_samples, options, [&](const kernels::ActionParams& a) {
     return sumOverSamples(data.steps, a, false, [&](const Step&, const Sample& s, const ModelAction& m) {
       return logNormal(std::clamp(s.yaw_rate, -a.yaw_rate_max_rps, a.yaw_rate_max_rps), m.yaw_rate, a.sigma_yaw_rate_rps);
     });
-  };
-  const auto yaw_nll = [&](const std::vector<double>& u) {
-    if (++calls % 10 == 0) progress("lane keeping", std::min(1.0, static_cast<double>(calls) / static_cast<double>(options.max_evaluations)));
-    return -yaw_ll(fromUnbounded(after_accel, u, kYawParams)) / N;
-  };
-  {
-    FitStage st;
-    st.name = "lane keeping";
-    st.samples = n_samples;
-    st.loglik_before = yaw_ll(after_accel);
-    const std::vector<double> u0 = toUnbounded(after_accel, kYawParams);
-    const std::vector<double> u = fit_detail::nelderMead(yaw_nll, u0, 0.5, options.max_evaluations, 1e-7, st.evaluations);
-    cfg.action = fromUnbounded(after_accel, u, kYawParams);
-    st.loglik_after = -yaw_nll(u) * N;
-    const std::vector<double> se = standardErrors(yaw_nll, u, kYawParams);
-    st.note = edgeNotes(cfg.action, kYawParams);
-    for (std::size_t i = 0; i < std::size(kYawParams); ++i)
-      st.parameters.push_back({kYawParams[i].key, after_accel.*(kYawParams[i].field), cfg.action.*(kYawParams[i].field),
-                               se[i] / std::sqrt(N)});
-    report.stages.push_back(std::move(st));
-  }
+  }, cfg.action));
 
   // --- How much each influence explains, before and after.
   {

@@ -17,7 +17,6 @@ namespace interplay {
 namespace {
 
 constexpr double kHistory_m = 60.0;     // lanes driven this far behind an agent are dropped from its routes
-constexpr double kLookahead_m = 120.0;  // how far ahead the action model sees conflicts and curves
 
 }  // namespace
 
@@ -154,7 +153,7 @@ void SceneFilter::Impl::switchRoutes(double t_s) {
 
 // The action model looks further ahead than the route hypotheses (l_H): conflicts with an agent
 // still far from the junction matter while another waits for it. Each hypothesis is extended by
-// its straightest continuation to kLookahead_m ahead; arc lengths are unchanged.
+// its straightest continuation to detail::kTableLookahead_m ahead; arc lengths are unchanged.
 //
 // The tables (route profiles, pair relations, related-agents lists) only depend on the agents'
 // slots, route sets, sizes and whether they are initialised; when none of these changed since
@@ -170,7 +169,7 @@ void SceneFilter::Impl::rebuildTables() {
   extended.assign(slot_used.size(), {});
   for (const AgentTrack& a : agents) {
     for (const Route& r : a.routes)
-      extended[a.slot].push_back(extendRoute(*map, r, r.start_s_m + std::max(kLookahead_m, cfg.route_horizon_m)));
+      extended[a.slot].push_back(extendRoute(*map, r, r.start_s_m + std::max(detail::kTableLookahead_m, cfg.route_horizon_m)));
     slots[a.slot] = {a.initialised, a.z.length_m, &extended[a.slot]};
   }
   tables = detail::buildSceneTables(*map, slots, cfg.action);

@@ -2,6 +2,7 @@
 
 #include "scene_filter_impl.hpp"
 
+#include "interplay/core/geometry.hpp"
 #include "interplay/error.hpp"
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/kernels/resample.hpp"
@@ -10,7 +11,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <numbers>
 #include <limits>
 #include <unordered_set>
 
@@ -302,7 +302,7 @@ MeasuredRates SceneFilter::measuredRates(AgentId id) const {
     if (!(dt > 0.0)) return r;
     r.valid = true;
     r.accel_mps2 = (a.z.v - a.z_prev.v) / dt;
-    r.yaw_rate_rps = std::remainder(a.z.theta - a.z_prev.theta, 2.0 * std::numbers::pi) / dt;
+    r.yaw_rate_rps = wrapAngle(a.z.theta - a.z_prev.theta) / dt;
     return r;
   }
   throw InputError("SceneFilter: " + idText(id) + " is not tracked");

@@ -6,6 +6,7 @@
 // band, binding influence and route correctness; and the calibration of predicted route
 // probabilities against the routes actually driven.
 
+#include "interplay/predict/mode_variants.hpp"  // kStandingSpeed_mps: the same "standing" as the predictions'
 #include "interplay/predict/prediction.hpp"
 #include "interplay/types.hpp"
 
@@ -16,9 +17,6 @@
 #include <vector>
 
 namespace interplay {
-
-/// Below this speed at t0 (m/s) a vehicle counts as standing.
-inline constexpr double kStandingSpeed_mps = 0.5;
 
 /// The speed band of a speed at t0: "standing" (< 0.5 m/s), "<4", "4-8", ">=8" (m/s).
 const char* speedBand(double speed_mps);

@@ -11,6 +11,10 @@
 
 namespace interplay::detail {
 
+/// How far ahead of an agent its route hypotheses are extended for the tables (m): the action
+/// model sees conflicts and curves this far (or l_H, if longer).
+inline constexpr double kTableLookahead_m = 120.0;
+
 /// What the builder needs to know about one agent slot.
 struct SlotRoutes {
   bool active = false;
