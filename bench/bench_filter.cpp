@@ -6,6 +6,7 @@
 #include "interplay/filter/scene_filter.hpp"
 #include "interplay/kernels/propagate.hpp"
 #include "interplay/kernels/random.hpp"
+#include "interplay/kernels/random_batch.hpp"
 #include "interplay/kernels/resample.hpp"
 #include "interplay/kernels/rollout.hpp"
 #include "interplay/kernels/weight.hpp"
@@ -59,7 +60,13 @@ void setCounters(benchmark::State& state, const PaperFilter& pf) {
   const double updates = static_cast<double>(activeAgents(pf) * pf.filter.particles().particles());
   state.counters["agent_particle_updates_per_s"] =
       benchmark::Counter(updates * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-  state.counters["bytes_per_particle"] = static_cast<double>(pf.filter.particles().bytesPerParticle());
+  const double bytes_per_particle = static_cast<double>(pf.filter.particles().bytesPerParticle());
+  state.counters["bytes_per_particle"] = bytes_per_particle;
+  // The store traffic of one agent-particle update if every field is read once and written once
+  // (the roofline's denominator; docs/performance.md): 2 x the bytes of one agent's entry.
+  const double bytes_per_update = 2.0 * bytes_per_particle / static_cast<double>(pf.filter.particles().agents());
+  state.counters["store_bytes_per_s"] = benchmark::Counter(bytes_per_update * updates * static_cast<double>(state.iterations()),
+                                                           benchmark::Counter::kIsRate, benchmark::Counter::kIs1024);
   std::size_t routes = 0;
   for (const auto& it : pf.filter.intentions()) routes += it.routes.size();
   state.counters["routes"] = static_cast<double>(routes);
@@ -120,9 +127,29 @@ BENCHMARK(BM_Resample)
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
 
-// The random-number floor of one agent-particle update: one Philox stream and the six normals
-// propagate draws (action, yaw rate, Q), with nothing else.
+// The random-number floor of one agent-particle update: the six normals propagate draws (action,
+// yaw rate, Q), drawn as propagate draws them, 64 particles of one agent at a time (batched Philox-
+// 4x32 and single-precision Box-Muller, vectorised; random_batch.hpp). Reported per update.
 void BM_RandomPerUpdate(benchmark::State& state) {
+  constexpr std::uint32_t kBatch = 64;
+  alignas(64) float z[6][kBatch];
+  std::uint32_t first = 0;
+  for (auto _ : state) {
+    kernels::normalBatch({1, kernels::RandomPurpose::Propagate, 3, 1}, first, kBatch, 6, &z[0][0], kBatch);
+    benchmark::DoNotOptimize(z);
+    first += kBatch;
+  }
+  state.SetItemsProcessed(state.iterations() * kBatch);
+  state.counters["ns_per_update"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * kBatch), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["agent_particle_updates_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * kBatch), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_RandomPerUpdate)->Unit(benchmark::kNanosecond);
+
+// The same six normals from the scalar stream the other purposes use (Philox-4x64, double
+// Box-Muller with libm), one update at a time: what propagate drew before the batched normals.
+void BM_RandomPerUpdateScalar(benchmark::State& state) {
   std::uint32_t n = 0;
   double sum = 0.0;
   for (auto _ : state) {
@@ -133,7 +160,7 @@ void BM_RandomPerUpdate(benchmark::State& state) {
   state.counters["agent_particle_updates_per_s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_RandomPerUpdate)->Unit(benchmark::kNanosecond);
+BENCHMARK(BM_RandomPerUpdateScalar)->Unit(benchmark::kNanosecond);
 
 // One rollout (the most probable combination of the paper scene) to T = 10 s: 50 steps x 3 agents.
 void BM_Rollout(benchmark::State& state) {

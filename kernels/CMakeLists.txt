@@ -6,6 +6,10 @@ interplay_module(kernels
     src/weight.cpp
     src/action_bounds.cpp
     src/propagate.cpp
+    src/random_batch.cpp
     src/rollout.cpp
     src/scene_tables.cpp
   PUBLIC Eigen3::Eigen TBB::tbb)
+# The batched normals must round alike in vector lanes and scalar remainders (no FMA contraction),
+# and sqrt must vectorise (no errno); see random_batch.cpp.
+set_source_files_properties(src/random_batch.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno")

@@ -27,6 +27,7 @@ endfunction()
 
 interplay_test_suite(kernels USES kernels SOURCES
   test_random.cpp
+  test_random_batch.cpp
   test_resample.cpp
   test_weight.cpp
   test_action_model.cpp)

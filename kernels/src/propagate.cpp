@@ -1,7 +1,7 @@
 #include "interplay/kernels/propagate.hpp"
 
 #include "interplay/kernels/action_bounds.hpp"
-#include "interplay/kernels/random.hpp"
+#include "interplay/kernels/random_batch.hpp"
 
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
@@ -22,6 +22,7 @@ double wrap(double a) {
 }
 
 constexpr std::size_t kGrain = 64;
+constexpr unsigned kDraws = 6;  // normals per agent-particle update
 
 }  // namespace
 
@@ -59,53 +60,65 @@ void propagate(const ParticleStore& in, ParticleStore& out, const SceneTables& t
   const ActionParams& ap = p.action;
   const double offset = ap.sampling_sigma_factor * ap.sigma_accel_mps2;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N, kGrain), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t n = range.begin(); n != range.end(); ++n) {
+    // The six normals of every update of this range, drawn for all its particles at once per
+    // agent (vectorised; random_batch.hpp): z[d][n - n0] is draw d of particle n, in the order
+    // acceleration, yaw rate, then the process noise of x, y, theta, v.
+    alignas(64) float z[kDraws][kGrain];
+    for (std::size_t n0 = range.begin(); n0 < range.end(); n0 += kGrain) {
+      const std::size_t n1 = std::min(range.end(), n0 + kGrain);
+      for (std::size_t n = n0; n != n1; ++n) out.log_weight[n] = in.log_weight[n];
       for (std::size_t i = 0; i < K; ++i) {
-        const std::size_t idx = in.at(i, n);
-        out.route[idx] = in.route[idx];
-        out.maneuver[idx] = in.maneuver[idx];
         if (!tables.active[i]) {
-          in.copyEntryTo(out, idx, idx);
+          for (std::size_t n = n0; n != n1; ++n) {
+            const std::size_t idx = in.at(i, n);
+            out.route[idx] = in.route[idx];
+            out.maneuver[idx] = in.maneuver[idx];
+            in.copyEntryTo(out, idx, idx);
+          }
           continue;
         }
-        RandomStream rng(p.seed, RandomPurpose::Propagate, p.step, static_cast<std::uint32_t>(i),
-                         static_cast<std::uint32_t>(n));
-        const std::uint16_t k = in.route[idx];
-        double a = 0.0, yaw = 0.0;
-        if (k == ParticleStore::kNoRoute) {
-          out.influence[idx] = 0;
-          a = rng.normal(0.0, ap.sigma_accel_mps2);
-          yaw = rng.normal(in.yaw_rate[idx], ap.sigma_yaw_rate_rps);
-        } else {
-          const ActionBounds b = actionBounds(in, tables, p, i, n);
-          const double mean = meanAccelerationWithOffset(b.range, offset, ap);
-          out.influence[idx] = static_cast<std::uint8_t>(explain(b, mean, offset).kind);
-          a = rng.normal(mean, ap.sigma_accel_mps2);
-          yaw = rng.normal(b.lane_keeping_yaw_rate, ap.sigma_yaw_rate_rps);
-        }
-        a = std::clamp(a, ap.accel_min_mps2, ap.accel_max_mps2);
-        const Kinematics moved = integrate({in.x[idx], in.y[idx], in.theta[idx], in.v[idx]}, a, yaw, ap.dt_s);
-        const double nx = moved.x + rng.normal(0.0, p.noise.x);
-        const double ny = moved.y + rng.normal(0.0, p.noise.y);
-        const double nth = wrap(moved.theta + rng.normal(0.0, p.noise.theta));
-        const double nv = std::max(0.0, moved.v + rng.normal(0.0, p.noise.v));
-        out.x[idx] = nx;
-        out.y[idx] = ny;
-        out.theta[idx] = nth;
-        out.v[idx] = nv;
-        out.accel[idx] = a;
-        out.yaw_rate[idx] = yaw;
-        if (k != ParticleStore::kNoRoute) {
-          const RouteProfile& r = tables.route(i, k);
-          const double s = in.route_s[idx];
-          const double mx = nx - in.x[idx], my = ny - in.y[idx];
-          const double moved_m = std::sqrt(mx * mx + my * my);
-          out.route_s[idx] = profileProject(r, nx, ny, s - moved_m - 2.0, s + moved_m + 2.0);
-        } else {
-          out.route_s[idx] = 0.0;
+        const DrawKey key{p.seed, RandomPurpose::Propagate, p.step, static_cast<std::uint32_t>(i)};
+        normalBatch(key, static_cast<std::uint32_t>(n0), static_cast<std::uint32_t>(n1 - n0), kDraws, &z[0][0], kGrain);
+        for (std::size_t n = n0; n != n1; ++n) {
+          const std::size_t idx = in.at(i, n), l = n - n0;
+          out.route[idx] = in.route[idx];
+          out.maneuver[idx] = in.maneuver[idx];
+          const std::uint16_t k = in.route[idx];
+          double a = 0.0, yaw = 0.0;
+          if (k == ParticleStore::kNoRoute) {
+            out.influence[idx] = 0;
+            a = ap.sigma_accel_mps2 * z[0][l];
+            yaw = in.yaw_rate[idx] + ap.sigma_yaw_rate_rps * z[1][l];
+          } else {
+            const ActionBounds b = actionBounds(in, tables, p, i, n);
+            const double mean = meanAccelerationWithOffset(b.range, offset, ap);
+            out.influence[idx] = static_cast<std::uint8_t>(explain(b, mean, offset).kind);
+            a = mean + ap.sigma_accel_mps2 * z[0][l];
+            yaw = b.lane_keeping_yaw_rate + ap.sigma_yaw_rate_rps * z[1][l];
+          }
+          a = std::clamp(a, ap.accel_min_mps2, ap.accel_max_mps2);
+          const Kinematics moved = integrate({in.x[idx], in.y[idx], in.theta[idx], in.v[idx]}, a, yaw, ap.dt_s);
+          const double nx = moved.x + p.noise.x * z[2][l];
+          const double ny = moved.y + p.noise.y * z[3][l];
+          const double nth = wrap(moved.theta + p.noise.theta * z[4][l]);
+          const double nv = std::max(0.0, moved.v + p.noise.v * z[5][l]);
+          out.x[idx] = nx;
+          out.y[idx] = ny;
+          out.theta[idx] = nth;
+          out.v[idx] = nv;
+          out.accel[idx] = a;
+          out.yaw_rate[idx] = yaw;
+          if (k != ParticleStore::kNoRoute) {
+            const RouteProfile& r = tables.route(i, k);
+            const double s = in.route_s[idx];
+            const double mx = nx - in.x[idx], my = ny - in.y[idx];
+            const double moved_m = std::sqrt(mx * mx + my * my);
+            out.route_s[idx] = profileProject(r, nx, ny, s - moved_m - 2.0, s + moved_m + 2.0);
+          } else {
+            out.route_s[idx] = 0.0;
+          }
         }
       }
-      out.log_weight[n] = in.log_weight[n];
     }
   });
 }

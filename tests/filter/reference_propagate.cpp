@@ -1,6 +1,6 @@
 #include "reference_propagate.hpp"
 
-#include "interplay/kernels/random.hpp"
+#include "interplay/kernels/random_batch.hpp"
 #include "interplay/routing/route_relations.hpp"
 
 #include <algorithm>
@@ -119,24 +119,27 @@ void referencePropagate(const ParticleStore& in, ParticleStore& out, const Refer
         in.copyEntryTo(out, idx, idx);
         continue;
       }
-      RandomStream rng(p.seed, RandomPurpose::Propagate, p.step, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(n));
+      // The same six draws as the kernel (the batched normals of this one particle, drawn alone).
+      float z[6];
+      normalBatch(DrawKey{p.seed, RandomPurpose::Propagate, p.step, static_cast<std::uint32_t>(i)},
+                  static_cast<std::uint32_t>(n), 1, 6, z, 1);
       double a, yaw;
       if (in.route[idx] == ParticleStore::kNoRoute) {
-        a = rng.normal(0.0, ap.sigma_accel_mps2);
-        yaw = rng.normal(in.yaw_rate[idx], ap.sigma_yaw_rate_rps);
+        a = ap.sigma_accel_mps2 * z[0];
+        yaw = in.yaw_rate[idx] + ap.sigma_yaw_rate_rps * z[1];
       } else {
         const ActionBounds b = referenceBounds(in, scene, p, i, n);
         ActionParams sampling = ap;
         sampling.sigma_accel_mps2 = ap.sampling_sigma_factor * ap.sigma_accel_mps2;
-        a = rng.normal(meanAcceleration(b.range, sampling), ap.sigma_accel_mps2);
-        yaw = rng.normal(b.lane_keeping_yaw_rate, ap.sigma_yaw_rate_rps);
+        a = meanAcceleration(b.range, sampling) + ap.sigma_accel_mps2 * z[0];
+        yaw = b.lane_keeping_yaw_rate + ap.sigma_yaw_rate_rps * z[1];
       }
       a = std::clamp(a, ap.accel_min_mps2, ap.accel_max_mps2);
       const Kinematics k = integrate({in.x[idx], in.y[idx], in.theta[idx], in.v[idx]}, a, yaw, ap.dt_s);
-      out.x[idx] = k.x + rng.normal(0.0, p.noise.x);
-      out.y[idx] = k.y + rng.normal(0.0, p.noise.y);
-      out.theta[idx] = wrapAngle(k.theta + rng.normal(0.0, p.noise.theta));
-      out.v[idx] = std::max(0.0, k.v + rng.normal(0.0, p.noise.v));
+      out.x[idx] = k.x + p.noise.x * z[2];
+      out.y[idx] = k.y + p.noise.y * z[3];
+      out.theta[idx] = wrapAngle(k.theta + p.noise.theta * z[4]);
+      out.v[idx] = std::max(0.0, k.v + p.noise.v * z[5]);
       out.accel[idx] = a;
       out.yaw_rate[idx] = yaw;
       out.route_s[idx] = in.route[idx] == ParticleStore::kNoRoute

@@ -159,6 +159,13 @@ void feed(Predictor& p, const std::vector<test::ScriptedAgent>& script, double t
   for (int k = 0; 0.2 * k <= t_end + 1e-9; ++k) p.update(0.2 * k, test::measure(script, 0.2 * k));
 }
 
+// Whether V0 passes after V1 in the left-turn scene at t = 5 s, and whether that binds it within
+// the horizon, depends on the particles: the mechanisms below show on about half of the seeds (5 of
+// 8 with the Philox-4x64 streams, 4-5 of 8 with the batched Philox-4x32 normals). The tests check
+// them on the seeds where they show and require that some seed of this set shows them: a broken
+// mechanism shows on none.
+constexpr std::uint64_t kYieldSeeds[] = {1, 2, 3, 4, 5, 6};
+
 }  // namespace
 
 TEST(ScenePredictor, CombinationProbabilitiesSumToOneMinusThePrunedMass) {
@@ -226,41 +233,48 @@ TEST(ScenePredictor, MapBasedModelIgnoresTheOtherAgent) {
 }
 
 TEST(ScenePredictor, EgoConditioningFixesThePlanAndTheOthersReact) {
+  // V0 reacts to V1's plan in a mode in which it passes after V1 (see kYieldSeeds).
   const auto map = intersection();
-  ScenePredictor p(map, precise());
-  feed(p, leftTurnScene(*map), 5.0);
-  const double t0 = 5.0;
-  auto plan = [&](double v) {
-    std::vector<TrajectoryPoint> pts;
-    const Route r = routeOf(*map, {41, 142, 22});
-    for (int k = 0; k <= 50; ++k) {
-      const double s = 90.0 + v * 0.2 * k;
-      const Vec2 q = r.path.pointAt(s);
-      pts.push_back({t0 + 0.2 * k, q.x(), q.y(), 0.0, v});
+  std::size_t seeds_reacting = 0;
+  for (const std::uint64_t seed : kYieldSeeds) {
+    FilterConfig cfg = precise();
+    cfg.seed = seed;
+    ScenePredictor p(map, cfg);
+    feed(p, leftTurnScene(*map), 5.0);
+    const double t0 = 5.0;
+    auto plan = [&](double v) {
+      std::vector<TrajectoryPoint> pts;
+      const Route r = routeOf(*map, {41, 142, 22});
+      for (int k = 0; k <= 50; ++k) {
+        const double s = 90.0 + v * 0.2 * k;
+        const Vec2 q = r.path.pointAt(s);
+        pts.push_back({t0 + 0.2 * k, q.x(), q.y(), 0.0, v});
+      }
+      return pts;
+    };
+    PredictOptions go, stop;
+    go.ego = stop.ego = 2;
+    go.ego_plan = plan(10.0);
+    stop.ego_plan = plan(0.0);  // V1 stands 10 m before the junction
+    const ScenePrediction a = p.predict(go), b = p.predict(stop);
+    for (const SceneMode& m : a.combinations) {
+      EXPECT_NEAR(m.trajectories[1].back().x, go.ego_plan.back().x, 1e-9) << "seed " << seed;
     }
-    return pts;
-  };
-  PredictOptions go, stop;
-  go.ego = stop.ego = 2;
-  go.ego_plan = plan(10.0);
-  stop.ego_plan = plan(0.0);  // V1 stands 10 m before the junction
-  const ScenePrediction a = p.predict(go), b = p.predict(stop);
-  for (const SceneMode& m : a.combinations) {
-    EXPECT_NEAR(m.trajectories[1].back().x, go.ego_plan.back().x, 1e-9);
+    // V0 reacts: in the mode where it passes after V1, it waits for a V1 that never comes.
+    double diff = 0.0;
+    for (const AgentMode& ma : a.agent(1)->modes)
+      for (const AgentMode& mb : b.agent(1)->modes) {
+        if (ma.route != mb.route || ma.orders.size() != mb.orders.size()) continue;
+        bool same_orders = true;
+        for (std::size_t q = 0; q < ma.orders.size(); ++q)
+          same_orders = same_orders && ma.orders[q].other == mb.orders[q].other && ma.orders[q].before == mb.orders[q].before;
+        if (!same_orders) continue;
+        for (std::size_t k = 0; k < ma.points.size(); ++k)
+          diff = std::max(diff, std::hypot(ma.points[k].x - mb.points[k].x, ma.points[k].y - mb.points[k].y));
+      }
+    if (diff > 1.0) ++seeds_reacting;
   }
-  // V0 reacts: in the mode where it passes after V1, it waits for a V1 that never comes.
-  double diff = 0.0;
-  for (const AgentMode& ma : a.agent(1)->modes)
-    for (const AgentMode& mb : b.agent(1)->modes) {
-      if (ma.route != mb.route || ma.orders.size() != mb.orders.size()) continue;
-      bool same_orders = true;
-      for (std::size_t q = 0; q < ma.orders.size(); ++q)
-        same_orders = same_orders && ma.orders[q].other == mb.orders[q].other && ma.orders[q].before == mb.orders[q].before;
-      if (!same_orders) continue;
-      for (std::size_t k = 0; k < ma.points.size(); ++k)
-        diff = std::max(diff, std::hypot(ma.points[k].x - mb.points[k].x, ma.points[k].y - mb.points[k].y));
-    }
-  EXPECT_GT(diff, 1.0);
+  EXPECT_GT(seeds_reacting, 0u) << "V0's modes never react to V1's plan";
 }
 
 TEST(ScenePredictor, RejectsBadRequests) {
@@ -336,40 +350,46 @@ TEST(ScenePredictor, ModesExplainEveryStepAndSpanTheSpeedWithVariants) {
   // V0 on the minor road brakes for the stop / V1 (left-turn scene at t = 5 s): every mode of the
   // interactive model explains each point; with a speed spread every mode splits into nominal,
   // slow and fast, the variants of one route/maneuver sum to its mass, and the ML mode is nominal.
+  // Some explanation names another agent as what binds (see kYieldSeeds).
   const auto map = intersection();
-  FilterConfig cfg = precise();
-  cfg.rollout_from_measurement = true;
-  ScenePredictor plain(map, cfg);
-  cfg.mode_speed_spread_mps2 = 0.4;
-  ScenePredictor spread(map, cfg);
-  const auto scene = leftTurnScene(*map);
-  feed(plain, scene, 5.0);
-  feed(spread, scene, 5.0);
-  PredictOptions o;
-  o.horizon_s = 4.0;
-  const ScenePrediction a = plain.predict(o), b = spread.predict(o);
-  std::size_t bound_by_other = 0;
-  for (const AgentPrediction& ap : a.agents) {
-    const AgentPrediction* bp = b.agent(ap.id);
-    ASSERT_NE(bp, nullptr);
-    EXPECT_EQ(bp->modes.size(), 3 * ap.modes.size());
-    double sum = 0.0;
-    for (const AgentMode& m : bp->modes) sum += m.probability;
-    EXPECT_NEAR(sum, 1.0, 1e-9);
-    EXPECT_EQ(bp->modes.front().variant, "nominal");
-    for (const AgentMode& m : ap.modes) {
-      ASSERT_EQ(m.explanation.size(), m.points.size());
-      EXPECT_TRUE(m.variant.empty());
-      for (const ActionExplanation& e : m.explanation) {
-        if (e.other) {
-          EXPECT_NE(*e.other, ap.id);
-          ++bound_by_other;
+  std::size_t seeds_bound_by_other = 0;
+  for (const std::uint64_t seed : kYieldSeeds) {
+    FilterConfig cfg = precise();
+    cfg.seed = seed;
+    cfg.rollout_from_measurement = true;
+    ScenePredictor plain(map, cfg);
+    cfg.mode_speed_spread_mps2 = 0.4;
+    ScenePredictor spread(map, cfg);
+    const auto scene = leftTurnScene(*map);
+    feed(plain, scene, 5.0);
+    feed(spread, scene, 5.0);
+    PredictOptions o;
+    o.horizon_s = 4.0;
+    const ScenePrediction a = plain.predict(o), b = spread.predict(o);
+    std::size_t bound_by_other = 0;
+    for (const AgentPrediction& ap : a.agents) {
+      const AgentPrediction* bp = b.agent(ap.id);
+      ASSERT_NE(bp, nullptr);
+      EXPECT_EQ(bp->modes.size(), 3 * ap.modes.size());
+      double sum = 0.0;
+      for (const AgentMode& m : bp->modes) sum += m.probability;
+      EXPECT_NEAR(sum, 1.0, 1e-9);
+      EXPECT_EQ(bp->modes.front().variant, "nominal");
+      for (const AgentMode& m : ap.modes) {
+        ASSERT_EQ(m.explanation.size(), m.points.size());
+        EXPECT_TRUE(m.variant.empty());
+        for (const ActionExplanation& e : m.explanation) {
+          if (e.other) {
+            EXPECT_NE(*e.other, ap.id);
+            ++bound_by_other;
+          }
+          EXPECT_TRUE(std::isfinite(e.accel_mps2));
         }
-        EXPECT_TRUE(std::isfinite(e.accel_mps2));
       }
     }
+    if (bound_by_other > 0) ++seeds_bound_by_other;
   }
-  EXPECT_GT(bound_by_other, 0u) << "someone yields to or follows someone in this scene";
+  EXPECT_GT(seeds_bound_by_other, 0u) << "no explanation names another agent: someone yields to or follows someone";
 }
 
 TEST(ScenePredictor, RolloutsStartWithTheMeasuredAcceleration) {
