@@ -23,6 +23,23 @@ void profilePositionAt(const RouteProfile& r, double s, double& x, double& y) {
   y = r.py[i] + t * (r.py[i + 1] - r.py[i]);
 }
 
+// Position and unit tangent at arc length s (no atan2 and no sin/cos of it): the lane-keeping
+// frame. A zero-length segment has the tangent (1, 0), the heading 0 that atan2(0, 0) gives.
+struct ProfileFrame {
+  double x, y, ux, uy;
+};
+
+ProfileFrame profileFrameAt(const RouteProfile& r, double s) {
+  const double sc = std::clamp(s, 0.0, r.ps.back());
+  const std::size_t i = profileSegmentAt(r, sc);
+  const double len = r.ps[i + 1] - r.ps[i];
+  const double t = len > 0.0 ? (sc - r.ps[i]) / len : 0.0;
+  const double dx = r.px[i + 1] - r.px[i], dy = r.py[i + 1] - r.py[i];
+  const double norm = std::sqrt(dx * dx + dy * dy);
+  const ProfileFrame f{r.px[i] + t * dx, r.py[i] + t * dy, norm > 0.0 ? dx / norm : 1.0, norm > 0.0 ? dy / norm : 0.0};
+  return f;
+}
+
 }  // namespace
 
 ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, const PropagateParams& p,
@@ -154,13 +171,13 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
   const double lookahead = std::max(ap.lookahead_min_m, v * ap.lookahead_time_s);
   double tx = 0.0, ty = 0.0;
   if (ap.lateral_offset_time_s > 0.0) {
-    const ProfilePoint here = profilePointAt(r, s);
-    const double offset = -(in.x[idx] - here.x) * std::sin(here.heading) + (in.y[idx] - here.y) * std::cos(here.heading);
+    const ProfileFrame here = profileFrameAt(r, s);
+    const double offset = -(in.x[idx] - here.x) * here.uy + (in.y[idx] - here.y) * here.ux;
     const double t_ahead = lookahead / std::max(v, 0.5);
     const double kept = offset * std::exp(-t_ahead / ap.lateral_offset_time_s);
-    const ProfilePoint ahead = profilePointAt(r, s + lookahead);
-    tx = ahead.x - kept * std::sin(ahead.heading);
-    ty = ahead.y + kept * std::cos(ahead.heading);
+    const ProfileFrame ahead = profileFrameAt(r, s + lookahead);
+    tx = ahead.x - kept * ahead.uy;
+    ty = ahead.y + kept * ahead.ux;
   } else {
     profilePositionAt(r, s + lookahead, tx, ty);
   }

@@ -9,6 +9,8 @@
 namespace interplay {
 
 double wrapAngle(double angle_rad) {
+  // std::remainder is slow and returns its argument unchanged inside (-pi, pi): the same bits.
+  if (angle_rad > -std::numbers::pi && angle_rad < std::numbers::pi) return angle_rad;
   double a = std::remainder(angle_rad, 2.0 * std::numbers::pi);
   if (a <= -std::numbers::pi) a += 2.0 * std::numbers::pi;
   return a;
