@@ -94,6 +94,9 @@ add_executable(interplay_c_api_test api/test_c_api.c)
 set_target_properties(interplay_c_api_test PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(interplay_c_api_test PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${INTERPLAY_WERROR}>:-Werror>)
 target_link_libraries(interplay_c_api_test PRIVATE interplay::interplay m)
+# The compiler's report that the batched normals are vectorised (GCC; skipped for other compilers).
+add_test(NAME kernels.vectorised COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernels/check_vectorised.sh ${CMAKE_CXX_COMPILER} ${CMAKE_SOURCE_DIR})
+set_tests_properties(kernels.vectorised PROPERTIES SKIP_RETURN_CODE 77 LABELS "fast;kernels")
 add_test(NAME c_api COMMAND interplay_c_api_test)
 # libinterplay.so exports the API only (hidden visibility, export macro, version script).
 add_test(NAME api.exports COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/api/check_exports.sh $<TARGET_FILE:interplay_shared>)

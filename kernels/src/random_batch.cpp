@@ -115,7 +115,8 @@ INTERPLAY_CLONES void philoxChunk(const RoundKeys& rk, std::uint32_t first, std:
     std::uint32_t* __restrict o3 = o2 + kChunk;
     const std::uint32_t cb = c3[b];
     const RoundKeys keys = rk;  // a local copy: no store can alias it
-    for (std::uint32_t l = 0; l < len; ++l) philoxLane(keys, first + l, agent, step_lo, cb, o0[l], o1[l], o2[l], o3[l]);
+    for (std::uint32_t l = 0; l < len; ++l)  // vectorised: tests/kernels/check_vectorised.sh
+      philoxLane(keys, first + l, agent, step_lo, cb, o0[l], o1[l], o2[l], o3[l]);
   }
 }
 
@@ -126,7 +127,8 @@ INTERPLAY_CLONES void boxMullerChunk(const std::uint32_t* w, std::uint32_t len, 
     const std::uint32_t* b = a + kChunk;
     float* __restrict z0 = out + 2 * p * stride;
     float* __restrict z1 = z0 + stride;
-    for (std::uint32_t l = 0; l < len; ++l) boxMuller(a[l], b[l], z0[l], z1[l]);
+    for (std::uint32_t l = 0; l < len; ++l)  // vectorised: tests/kernels/check_vectorised.sh
+      boxMuller(a[l], b[l], z0[l], z1[l]);
   }
 }
 
