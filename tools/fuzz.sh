@@ -3,8 +3,11 @@
 # UndefinedBehaviorSanitizer into build-fuzz/, builds the seed corpora (tools/fuzz_corpus.sh), and
 # runs every target for SECONDS (default 600) one after the other, single process, under nice 19.
 #   tools/fuzz.sh [SECONDS] [TARGET...]     e.g. tools/fuzz.sh 60 fuzz_config
-# A crash, hang (> 10 s per input), leak or > 2 GB input leaves its input in
+# A crash, hang (> FUZZ_TIMEOUT s per input, default 10), leak or > 2 GB input leaves its input in
 # build-fuzz/artifacts/TARGET/ and fails the run; the summary names each target's executions.
+# Under ASan the largest seed maps take up to 3 s on an idle core; at nice 19 on a loaded machine
+# they can pass 10 s, which libFuzzer reports as a timeout: raise FUZZ_TIMEOUT there, or set
+# FUZZ_NICE=0 (default 19).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-600}"
@@ -32,7 +35,7 @@ for t in "${targets[@]}"; do
   log="build-fuzz/artifacts/$t.log"
   echo "fuzz: $t for $seconds s (log $log)"
   # New inputs go to work/ (the seed folder is rebuilt on every run); both are read at start.
-  if nice -n 19 "build-fuzz/bin/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=262144 \
+  if nice -n "${FUZZ_NICE:-19}" "build-fuzz/bin/$t" -max_total_time="$seconds" -timeout="${FUZZ_TIMEOUT:-10}" -rss_limit_mb=2048 -max_len=262144 \
        -print_final_stats=1 -artifact_prefix="build-fuzz/artifacts/$t/" "build-fuzz/work/$t" "build-fuzz/corpus/$t" \
        > "$log" 2>&1; then
     result="no crash"
