@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+#include <vector>
+
 #include <cmath>
 #include <numbers>
 
@@ -136,4 +139,117 @@ TEST(Geometry, BoxesIntersectWithMargin) {
   EXPECT_TRUE(a.intersects(b, 1.0));
   EXPECT_TRUE(a.contains({0.5, 0.5}));
   EXPECT_FALSE(a.contains({1.5, 0.5}));
+}
+
+namespace {
+
+// Every pair of non-adjacent edges: the slow reference of polygonSelfIntersects' sweep.
+bool selfIntersectsAllPairs(const std::vector<Vec2>& polygon) {
+  const std::size_t n = polygon.size();
+  if (n < 4) return false;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 2; j < n; ++j) {
+      if (i == 0 && j == n - 1) continue;
+      if (segmentsIntersect(polygon[i], polygon[(i + 1) % n], polygon[j], polygon[(j + 1) % n])) return true;
+    }
+  return false;
+}
+
+}  // namespace
+
+TEST(Geometry, PolygonSelfIntersectionSweepAgreesWithAllPairs) {
+  // Random polygons of 4-40 vertices: on a coarse integer grid (so shared points, touching and
+  // collinear overlapping edges are common), in general position, and long thin strips.
+  std::mt19937_64 rng(20261217);
+  std::size_t intersecting = 0, total = 0;
+  for (int trial = 0; trial < 6000; ++trial) {
+    const int kind = trial % 3;
+    std::uniform_int_distribution<int> count(4, 40);
+    const int n = count(rng);
+    std::vector<Vec2> poly;
+    for (int v = 0; v < n; ++v) {
+      if (kind == 0) {
+        std::uniform_int_distribution<int> g(0, 4);
+        poly.emplace_back(g(rng), g(rng));
+      } else if (kind == 1) {
+        std::uniform_real_distribution<double> u(-10.0, 10.0);
+        poly.emplace_back(u(rng), u(rng));
+      } else {
+        // A strip along a random direction: out along one side, back along the other, jittered.
+        std::normal_distribution<double> jitter(0.0, 0.3);
+        const double angle = 0.7 * trial, half = n / 2;
+        const double along = v < half ? v : n - 1 - v, side = v < half ? -1.0 : 1.0;
+        const Vec2 dir(std::cos(angle), std::sin(angle)), nrm(-std::sin(angle), std::cos(angle));
+        poly.push_back(along * 2.0 * dir + (side + jitter(rng)) * nrm);
+      }
+    }
+    const bool expected = selfIntersectsAllPairs(poly);
+    ASSERT_EQ(polygonSelfIntersects(poly), expected) << "trial " << trial;
+    intersecting += expected ? 1 : 0;
+    ++total;
+  }
+  // Both answers occur often enough for the agreement to mean something.
+  EXPECT_GT(intersecting, total / 10);
+  EXPECT_LT(intersecting, total * 9 / 10);
+}
+
+TEST(Geometry, PolygonSelfIntersectionOfALongLaneOutlineIsFast) {
+  // The outline of a 100 km lane resampled every 0.5 m (4e5 vertices): the all-pairs test needs
+  // 8e10 segment tests (minutes), the sweep a few per edge. A crossing in the middle is found.
+  constexpr int kSide = 200000;
+  std::vector<Vec2> strip;
+  for (int i = 0; i < kSide; ++i) strip.emplace_back(0.5 * i, -1.75 + 0.01 * std::sin(0.1 * i));
+  for (int i = kSide - 1; i >= 0; --i) strip.emplace_back(0.5 * i, 1.75 + 0.01 * std::cos(0.1 * i));
+  EXPECT_FALSE(polygonSelfIntersects(strip));
+  strip[kSide / 2].y() = 2.5;  // the right bound crosses the left one there
+  EXPECT_TRUE(polygonSelfIntersects(strip));
+  // The edges of a non-finite vertex are left out (they cannot be sorted; segmentIntersection's
+  // parallel branch would call them intersecting everything).
+  const std::vector<Vec2> with_nan{{0, 0}, {2, 0}, {std::nan(""), 1.0}, {2, 2}, {0, 2}};
+  EXPECT_FALSE(polygonSelfIntersects(with_nan));
+}
+
+TEST(Geometry, PolygonIndexAgreesWithSegmentTouchesPolygon) {
+  // Random polygons (integer grid, general position, thin strips) and random segments, including
+  // ends on vertices and on edges: the indexed query gives exactly the plain function's answer.
+  std::mt19937_64 rng(17122026);
+  std::size_t touching = 0, total = 0;
+  for (int trial = 0; trial < 1500; ++trial) {
+    const int kind = trial % 3;
+    const int n = std::uniform_int_distribution<int>(3, 30)(rng);
+    std::vector<Vec2> poly;
+    for (int v = 0; v < n; ++v) {
+      if (kind == 0) {
+        std::uniform_int_distribution<int> g(0, 4);
+        poly.emplace_back(g(rng), g(rng));
+      } else if (kind == 1) {
+        std::uniform_real_distribution<double> u(-10.0, 10.0);
+        poly.emplace_back(u(rng), u(rng));
+      } else {
+        const double angle = 0.3 * trial, half = n / 2;
+        const double along = v < half ? v : n - 1 - v, side = v < half ? -1.75 : 1.75;
+        const Vec2 dir(std::cos(angle), std::sin(angle)), nrm(-std::sin(angle), std::cos(angle));
+        poly.push_back(along * 0.5 * dir + side * nrm);
+      }
+    }
+    const PolygonIndex index(poly);
+    for (int q = 0; q < 40; ++q) {
+      Vec2 a, b;
+      if (q % 4 == 0) {  // an end on a vertex or on an edge's middle
+        const auto i = static_cast<std::size_t>(std::uniform_int_distribution<int>(0, n - 1)(rng));
+        a = q % 8 == 0 ? poly[i] : 0.5 * (poly[i] + poly[(i + 1) % poly.size()]);
+      } else {
+        std::uniform_real_distribution<double> u(-6.0, 12.0);
+        a = Vec2(u(rng), u(rng));
+      }
+      std::uniform_real_distribution<double> d(-3.0, 3.0);
+      b = a + Vec2(d(rng), d(rng));
+      const bool expected = segmentTouchesPolygon(poly, a, b);
+      ASSERT_EQ(index.touchesSegment(a, b), expected) << "trial " << trial << " query " << q;
+      touching += expected ? 1 : 0;
+      ++total;
+    }
+  }
+  EXPECT_GT(touching, total / 10);
+  EXPECT_LT(touching, total * 9 / 10);
 }

@@ -4,9 +4,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <vector>
 
 namespace interplay {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+}  // namespace
 
 double wrapAngle(double angle_rad) {
   // std::remainder is slow and returns its argument unchanged inside (-pi, pi): the same bits.
@@ -218,17 +224,124 @@ bool segmentTouchesPolygon(std::span<const Vec2> polygon, const Vec2& a, const V
   return false;
 }
 
+PolygonIndex::PolygonIndex(std::span<const Vec2> polygon) : pts_(polygon.begin(), polygon.end()) {
+  Box2 box;
+  for (const Vec2& p : pts_)
+    if (p.allFinite()) box.extend(p);
+  const Vec2 extent = box.max - box.min;
+  axis_ = extent.x() >= extent.y() ? 0 : 1;
+  pad_ = 1e-8 * (1.0 + (pts_.empty() ? 0.0 : extent.cwiseAbs().maxCoeff()));
+  const std::size_t n = pts_.size();
+  if (n < 3) return;
+  edges_.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double a = pts_[i][axis_], b = pts_[(i + 1) % n][axis_];
+    // A non-finite edge is kept (with an infinite extent, so every query sees it): the plain
+    // functions' answers involve it too.
+    const bool finite = std::isfinite(a) && std::isfinite(b);
+    edges_.push_back({finite ? std::min(a, b) : -kInf, finite ? std::max(a, b) : kInf, i});
+  }
+  std::sort(edges_.begin(), edges_.end(), [](const Edge& x, const Edge& y) { return x.lo < y.lo || (x.lo == y.lo && x.i < y.i); });
+  leaves_ = 1;
+  while (leaves_ < edges_.size()) leaves_ *= 2;
+  max_hi_.assign(2 * leaves_, -kInf);
+  for (std::size_t k = 0; k < edges_.size(); ++k) max_hi_[leaves_ + k] = edges_[k].hi;
+  for (std::size_t k = leaves_ - 1; k >= 1; --k) max_hi_[k] = std::max(max_hi_[2 * k], max_hi_[2 * k + 1]);
+}
+
+template <class F>
+bool PolygonIndex::anyEdgeOverlapping(double lo, double hi, F&& f) const {
+  // Edges with [e.lo, e.hi] meeting [lo, hi]: the sorted prefix with e.lo <= hi, and within it the
+  // subtrees whose largest e.hi reaches lo. Iterative descent from the root, left to right.
+  const std::size_t end = static_cast<std::size_t>(
+      std::upper_bound(edges_.begin(), edges_.end(), hi, [](double v, const Edge& e) { return v < e.lo; }) - edges_.begin());
+  if (end == 0) return false;
+  struct Node {
+    std::size_t k, first, count;
+  };
+  Node stack[64];
+  int top = 0;
+  stack[top++] = {1, 0, leaves_};
+  while (top > 0) {
+    const Node nd = stack[--top];
+    if (nd.first >= end || !(max_hi_[nd.k] >= lo)) continue;
+    if (nd.count == 1) {
+      if (f(edges_[nd.first].i)) return true;
+      continue;
+    }
+    const std::size_t half = nd.count / 2;
+    stack[top++] = {2 * nd.k + 1, nd.first + half, half};  // right after left
+    stack[top++] = {2 * nd.k, nd.first, half};
+  }
+  return false;
+}
+
+bool PolygonIndex::containsOffBoundary(const Vec2& p) const {
+  const std::size_t n = pts_.size();
+  const int ax = axis_, other = 1 - axis_;
+  bool inside = false;
+  anyEdgeOverlapping(p[ax], p[ax], [&](std::size_t i) {
+    const Vec2& a = pts_[i];
+    const Vec2& b = pts_[(i + 1) % n];
+    if ((a[ax] > p[ax]) != (b[ax] > p[ax])) {
+      const double c = a[other] + (p[ax] - a[ax]) * (b[other] - a[other]) / (b[ax] - a[ax]);
+      if (p[other] < c) inside = !inside;
+    }
+    return false;
+  });
+  return inside;
+}
+
+bool PolygonIndex::touchesSegment(const Vec2& a, const Vec2& b) const {
+  const std::size_t n = pts_.size();
+  if (n < 3) return false;
+  // A segment with an end on the boundary meets a boundary edge, which the edge test below finds,
+  // so the ray's boundary convention does not matter here.
+  if (containsOffBoundary(a) || containsOffBoundary(b)) return true;
+  const double lo = std::min(a[axis_], b[axis_]) - pad_, hi = std::max(a[axis_], b[axis_]) + pad_;
+  return anyEdgeOverlapping(lo, hi, [&](std::size_t i) { return segmentsIntersect(a, b, pts_[i], pts_[(i + 1) % n]); });
+}
+
 bool polygonSelfIntersects(std::span<const Vec2> polygon) {
+  // A sweep along the polygon's longer extent: edges sorted by where they start on that axis, each
+  // tested only against the edges that start before it ends (and overlap it on the other axis).
+  // A lane outline is long and thin, so that is a few neighbours per edge and O(n log n) in all,
+  // where testing every pair took minutes for a lane resampled to 10^5 points (found by
+  // fuzz_osm_map). The intervals are padded by far more than segmentIntersection's tolerances, so
+  // every pair that could intersect is tested: for finite vertices the result equals the all-pairs
+  // test (tests/core/test_geometry.cpp checks it).
   const std::size_t n = polygon.size();
   if (n < 4) return false;
+  Box2 box;
+  for (const Vec2& p : polygon) {
+    // A non-finite vertex cannot be sorted: its edges are left out (they intersect nothing).
+    if (p.allFinite()) box.extend(p);
+  }
+  const Vec2 extent = box.max - box.min;
+  const int axis = extent.x() >= extent.y() ? 0 : 1, other = 1 - axis;
+  const double pad = 1e-8 * (1.0 + extent.cwiseAbs().maxCoeff());
+  struct Edge {
+    double lo, hi, olo, ohi;
+    std::size_t i;
+  };
+  std::vector<Edge> edges;
+  edges.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const Vec2& a0 = polygon[i];
-    const Vec2& a1 = polygon[(i + 1) % n];
-    for (std::size_t j = i + 2; j < n; ++j) {
-      if (i == 0 && j == n - 1) continue;  // adjacent through the closing edge
-      const Vec2& b0 = polygon[j];
-      const Vec2& b1 = polygon[(j + 1) % n];
-      if (segmentsIntersect(a0, a1, b0, b1)) return true;
+    const Vec2& a = polygon[i];
+    const Vec2& b = polygon[(i + 1) % n];
+    if (!a.allFinite() || !b.allFinite()) continue;
+    edges.push_back({std::min(a[axis], b[axis]) - pad, std::max(a[axis], b[axis]) + pad, std::min(a[other], b[other]) - pad,
+                std::max(a[other], b[other]) + pad, i});
+  }
+  std::sort(edges.begin(), edges.end(), [](const Edge& a, const Edge& b) { return a.lo < b.lo || (a.lo == b.lo && a.i < b.i); });
+  for (std::size_t k = 0; k < edges.size(); ++k) {
+    const Edge& e = edges[k];
+    for (std::size_t m = k + 1; m < edges.size() && edges[m].lo <= e.hi; ++m) {
+      const Edge& f = edges[m];
+      if (f.ohi < e.olo || f.olo > e.ohi) continue;
+      const std::size_t i = std::min(e.i, f.i), j = std::max(e.i, f.i);
+      if (j == i + 1 || (i == 0 && j == n - 1)) continue;  // adjacent edges share a vertex
+      if (segmentsIntersect(polygon[i], polygon[(i + 1) % n], polygon[j], polygon[(j + 1) % n])) return true;
     }
   }
   return false;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 namespace interplay {
@@ -168,18 +169,20 @@ constexpr double kInset_m = 0.1;
 constexpr double kEndLineOffset_m = 0.5;  // a rule's line without geometry: this far before the lane end
 constexpr double kEndInset_m = 0.05;
 
-bool sectionTouches(const Lane& a, double s, const Lane& b) {
+// b_area indexes b.polygon: a lane pair tests up to a's vertex count (times the bisection)
+// cross-sections against b's outline, which is quadratic with the plain segmentTouchesPolygon.
+bool sectionTouches(const Lane& a, double s, const Lane& b, const PolygonIndex& b_area) {
   const auto [l, r] = crossSection(a, s, kInset_m);
   Box2 box;
   box.extend(l);
   box.extend(r);
   if (!box.intersects(b.centerline.bounds(), 0.5 * b.widthAt(0.0) + 10.0)) return false;
   if ((l - r).norm() == 0.0) return pointInPolygon(b.polygon, l);
-  return segmentTouchesPolygon(b.polygon, l, r);
+  return b_area.touchesSegment(l, r);
 }
 
 // Intervals of a's arc length whose cross-sections touch b's area, refined by bisection.
-std::vector<std::pair<double, double>> touchRuns(const Lane& a, const Lane& b) {
+std::vector<std::pair<double, double>> touchRuns(const Lane& a, const Lane& b, const PolygonIndex& b_area) {
   const double L = a.length();
   const double s_lo = std::min(kEndInset_m, 0.25 * L), s_hi = L - s_lo;
   std::vector<double> samples;
@@ -188,14 +191,14 @@ std::vector<std::pair<double, double>> touchRuns(const Lane& a, const Lane& b) {
   auto refine = [&](double out_s, double in_s) {
     for (int k = 0; k < 8; ++k) {
       const double mid = 0.5 * (out_s + in_s);
-      (sectionTouches(a, mid, b) ? in_s : out_s) = mid;
+      (sectionTouches(a, mid, b, b_area) ? in_s : out_s) = mid;
     }
     return in_s;
   };
   bool inside = false;
   double start = 0.0;
   for (std::size_t k = 0; k < samples.size(); ++k) {
-    const bool now = sectionTouches(a, samples[k], b);
+    const bool now = sectionTouches(a, samples[k], b, b_area);
     if (now && !inside) start = k == 0 ? samples[0] : refine(samples[k - 1], samples[k]);
     if (!now && inside) runs.emplace_back(start, refine(samples[k], samples[k - 1]));
     inside = now;
@@ -365,6 +368,11 @@ Map MapBuilder::build() {
 
   // Overlaps between lane areas.
   map.overlaps_of_.assign(n, {});
+  std::vector<std::optional<PolygonIndex>> areas(n);  // built when a lane is first tested
+  const auto area = [&](LaneIndex i) -> const PolygonIndex& {
+    if (!areas[i]) areas[i].emplace(lanes[i].polygon);
+    return *areas[i];
+  };
   for (LaneIndex a = 0; a < n; ++a) {
     for (LaneIndex b = a + 1; b < n; ++b) {
       const Lane& la = lanes[a];
@@ -378,9 +386,9 @@ Map MapBuilder::build() {
       if (shares(ka.left_bound_id, kb.left_bound_id) || shares(ka.left_bound_id, kb.right_bound_id) ||
           shares(ka.right_bound_id, kb.left_bound_id) || shares(ka.right_bound_id, kb.right_bound_id))
         continue;
-      const auto runs_a = touchRuns(la, lb);
+      const auto runs_a = touchRuns(la, lb, area(b));
       if (runs_a.empty()) continue;
-      const auto runs_b = touchRuns(lb, la);
+      const auto runs_b = touchRuns(lb, la, area(a));
       if (runs_b.empty()) continue;
       OverlapKind kind = OverlapKind::Crossing;
       if (shareAny(la.successors, lb.successors)) kind = OverlapKind::Merging;

@@ -100,7 +100,36 @@ std::optional<double> segmentIntersection(const Vec2& a0, const Vec2& a1, const 
                                           const Vec2& b1);
 /// True when the segment [a, b] has a point inside the closed polygon or crosses its boundary.
 bool segmentTouchesPolygon(std::span<const Vec2> polygon, const Vec2& a, const Vec2& b);
-/// True when two non-adjacent edges of the closed polygon intersect.
+/// The edges of a closed polygon sorted along its longer extent, for repeated segment queries on
+/// long thin polygons (lane outlines): touchesSegment gives exactly segmentTouchesPolygon's answer
+/// in O((1 + k) log n), k the edges whose extent along that axis overlaps the query's (an interval
+/// query on a max tree), where the plain function is O(n) per call (quadratic over a lane pair's
+/// cross-sections).
+class PolygonIndex {
+ public:
+  explicit PolygonIndex(std::span<const Vec2> polygon);
+  /// segmentTouchesPolygon(polygon, a, b), for finite a, b.
+  bool touchesSegment(const Vec2& a, const Vec2& b) const;
+
+ private:
+  struct Edge {
+    double lo, hi;  // extent along the axis
+    std::size_t i;  // from vertex i to i + 1 (mod n)
+  };
+  // Whether p is inside, by a ray along the shorter axis (only edges spanning p on the longer axis
+  // can cross it). Equals pointInPolygon except for points on the boundary itself.
+  bool containsOffBoundary(const Vec2& p) const;
+  template <class F>
+  bool anyEdgeOverlapping(double lo, double hi, F&& f) const;
+  std::vector<Vec2> pts_;
+  std::vector<Edge> edges_;    // sorted by lo
+  std::vector<double> max_hi_;  // a max tree over edges_' hi: node k covers a power-of-two range
+  std::size_t leaves_ = 0;
+  int axis_ = 0;
+  double pad_ = 0.0;
+};
+/// True when two non-adjacent edges of the closed polygon intersect (edges with a non-finite vertex
+/// are left out). O(n log n) for lane outlines (a sweep along the longer extent).
 bool polygonSelfIntersects(std::span<const Vec2> polygon);
 /// Arc length along the polyline of its first crossing with the segment [a, b]; negative if none.
 double firstCrossing(const Polyline& line, const Vec2& a, const Vec2& b);
