@@ -35,6 +35,13 @@ find_package(pugixml REQUIRED)
 find_package(GeographicLib REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+# MPI (Debian's OpenMPI): `mpirun -np R interplay eval|fit|scale` as R cooperating ranks
+# (docs/cluster.md). Only engine/cluster/ calls it; the program still runs alone without mpirun.
+find_package(MPI COMPONENTS CXX QUIET)
+option(INTERPLAY_MPI "Run eval, fit and scale as MPI ranks under mpirun/srun (default: on when MPI is found)" ${MPI_CXX_FOUND})
+if(INTERPLAY_MPI AND NOT MPI_CXX_FOUND)
+  find_package(MPI COMPONENTS CXX REQUIRED)
+endif()
 
 add_library(interplay_warnings INTERFACE)
 target_compile_options(interplay_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion

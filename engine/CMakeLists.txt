@@ -5,6 +5,9 @@ foreach(_module IN LISTS INTERPLAY_ENGINE_MODULES)
   add_subdirectory(${_module})
 endforeach()
 list(TRANSFORM INTERPLAY_ENGINE_MODULES PREPEND interplay_ OUTPUT_VARIABLE _module_targets)
+# The processes of a run (MPI or one), for the interplay program only: not part of interplay_engine,
+# so that libinterplay and the Python module do not link MPI.
+add_subdirectory(cluster)
 
 # Every module at once, for the programs, benchmarks, tests and the Python module.
 add_library(interplay_engine INTERFACE)

@@ -62,6 +62,7 @@ interplay_test_suite(eval USES eval sim SOURCES
   test_metrics.cpp
   test_tracks.cpp
   test_evaluation.cpp
+  test_eval_parts.cpp
   test_breakdown.cpp
   test_view_data.cpp
   test_fit.cpp)
@@ -69,6 +70,9 @@ interplay_test_suite(sim USES sim SOURCES
   test_simulator.cpp
   test_paper_scenes.cpp
   test_scaling.cpp)
+# The processes of a run; the same program runs on three MPI ranks below (mpi.cluster).
+interplay_test_suite(cluster USES cluster SOURCES
+  test_cluster.cpp)
 interplay_test_suite(api USES api SOURCES
   test_engine.cpp
   test_engine_threads.cpp)
@@ -85,6 +89,21 @@ add_test(NAME cli.scale COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_scal
 add_test(NAME cli.view COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_view_cli.sh $<TARGET_FILE:interplay>)
 # Every command that writes files keeps an existing one unless --force is given.
 add_test(NAME cli.no_overwrite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_no_overwrite.sh $<TARGET_FILE:interplay>)
+
+# Under mpirun (INTERPLAY_MPI, docs/cluster.md): the cluster module's collective calls on three
+# ranks; eval, fit and scale on 2 and 3 ranks against one process (eval and fit on shared
+# recordings, skipped without them). Label `mpi`.
+if(INTERPLAY_MPI AND MPIEXEC_EXECUTABLE)
+  add_test(NAME mpi.cluster COMMAND ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe -np 3
+                                    $<TARGET_FILE:interplay_tests_cluster> --gtest_filter=ClusterRanks.*)
+  foreach(_command eval)
+    add_test(NAME mpi.${_command} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_mpi.sh $<TARGET_FILE:interplay>
+                                          ${MPIEXEC_EXECUTABLE} ${_command})
+  endforeach()
+  set_tests_properties(mpi.cluster mpi.eval PROPERTIES LABELS mpi SKIP_RETURN_CODE 77 TIMEOUT 300)
+elseif(INTERPLAY_MPI)
+  message(STATUS "interplay: mpi tests not added (no mpiexec found)")
+endif()
 
 # The embedding interfaces: the C ABI from a C program, the reference output for the pytest suite,
 # and an external consumer project built against `cmake --install` into a temporary prefix.

@@ -16,7 +16,7 @@ set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp PROPERTI
 
 add_executable(interplay interplay_main.cpp cli_common.cpp eval_command.cpp fit_command.cpp scale_command.cpp view_command.cpp
                          view_page.cpp ${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp)
-target_link_libraries(interplay PRIVATE interplay::engine CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb
+target_link_libraries(interplay PRIVATE interplay::engine interplay::cluster CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb
                                         interplay_warnings)
 target_compile_definitions(interplay PRIVATE INTERPLAY_PLOT_SCRIPT="${CMAKE_SOURCE_DIR}/tools/plot_reproduce.py")
 target_compile_definitions(interplay PRIVATE INTERPLAY_PLOT_SCALE_SCRIPT="${CMAKE_SOURCE_DIR}/tools/plot_scale.py")

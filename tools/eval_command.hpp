@@ -20,7 +20,8 @@ struct EvalCommand {
   std::string map;
   std::string origin;
   std::vector<std::string> tracks;
-  std::string dataset, scenario;
+  std::string dataset, scenario;      // scenario: the one findDataset() looks up
+  std::vector<std::string> scenarios;  // eval's --scenario NAME[:000,001] ... (none: every scenario found)
   std::vector<std::string> files;
   std::vector<std::string> models{"interactive", "map-based", "lane-cv", "ctrv", "cv"};
   std::vector<double> horizons{1.0, 2.0, 3.0, 5.0};
@@ -62,6 +63,20 @@ LoadedTracks loadTracks(const std::string& csv_path);
 /// The map and track files of --dataset ROOT --scenario NAME [--files ...] (the dataset's layout,
 /// or maps/SUB/NAME.osm and tracks/NAME/). Throws InputError naming what is missing.
 std::pair<std::string, std::vector<std::string>> findDataset(const EvalCommand& cmd);
+
+/// The scenarios of a dataset root: every folder of recorded_trackfiles/ (or tracks/) with
+/// vehicle_tracks_*.csv and a map maps/NAME.osm (or maps/SUB/NAME.osm), sorted; `skipped` gets the
+/// folders without a map.
+std::vector<std::string> datasetScenarios(const std::string& root, std::vector<std::string>& skipped);
+
+/// What a recording costs, for the assignment of files to ranks (docs/cluster.md): its track rows
+/// within the first max_seconds (0: all), and its frames there. A file that cannot be read costs 0
+/// (its evaluation says what is wrong with it).
+struct FileLength {
+  double rows = 0.0;
+  std::size_t frames = 0;
+};
+FileLength trackFileLength(const std::string& path, double max_seconds);
 
 /// A progress bar for evaluate() on stderr (at most 5 updates a second).
 std::function<void(const EvalProgress&)> replayProgressBar();

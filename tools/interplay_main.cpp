@@ -3,6 +3,7 @@
 #include "cli_common.hpp"
 #include "eval_command.hpp"
 #include "fit_command.hpp"
+#include "interplay/cluster/cluster.hpp"
 #include "interplay/error.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/map/map_io.hpp"
@@ -204,9 +205,25 @@ int runMap(const MapCommand& cmd) {
   return 0;
 }
 
+// " (rank R)" under mpirun with more than one rank.
+std::string rankSuffix() {
+  return interplay::cluster::size() > 1 ? " (rank " + std::to_string(interplay::cluster::rank()) + ")" : std::string();
+}
+
+// An error that ends this rank ends every rank: the others would wait for it forever.
+int failed() {
+  if (interplay::cluster::size() > 1) {
+    std::cerr.flush();
+    interplay::cluster::abortRun(1);
+  }
+  return 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  // MPI ranks under mpirun/srun (docs/cluster.md); one process otherwise.
+  const interplay::cluster::Session cluster_session(argc, argv);
   CLI::App app{
       "interplay: interaction-aware probabilistic behaviour prediction for urban intersections and\n"
       "roundabouts (after Schulz et al., IROS 2018)."};
@@ -275,11 +292,11 @@ int main(int argc, char** argv) {
     if (const int rc = scale(); rc >= 0) return rc;
     if (const int rc = view(); rc >= 0) return rc;
   } catch (const interplay::Error& e) {
-    std::cerr << "interplay: " << e.what() << "\n";
-    return 1;
+    std::cerr << "interplay: " << e.what() << rankSuffix() << "\n";
+    return failed();
   } catch (const std::exception& e) {
-    std::cerr << "interplay: unexpected error: " << e.what() << "\n";
-    return 1;
+    std::cerr << "interplay: unexpected error: " << e.what() << rankSuffix() << "\n";
+    return failed();
   }
   return 0;
 }

@@ -11,8 +11,10 @@
 #                            Engines in four threads, changes racing queries). Their Engines use
 #                            one arena thread, because Debian's TBB is not instrumented and TSan
 #                            cannot see the synchronisation inside it.
-# Any sanitizer report fails the run. Extra arguments go to ctest (asan) or to the test program
-# (tsan). JOBS (default 2) sets the build's parallelism.
+# Both build with INTERPLAY_MPI=OFF: OpenMPI's own allocations are reported as leaks under ASan and
+# its uninstrumented progress engine is opaque to TSan; the MPI code (engine/cluster/src/cluster_mpi.cpp)
+# is covered by the GCC build's mpi tests. Any sanitizer report fails the run. Extra arguments go
+# to ctest (asan) or to the test program (tsan). JOBS (default 2) sets the build's parallelism.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 kind="${1:-}"
@@ -29,7 +31,7 @@ configure() {  # configure DIR FLAGS [C_LIBS]: C_LIBS go on the link line of the
     -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
     -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags" -DCMAKE_MODULE_LINKER_FLAGS="$flags" \
     -DCMAKE_C_STANDARD_LIBRARIES="$c_libs" \
-    -DINTERPLAY_WERROR=ON -DINTERPLAY_BUILD_BENCH=OFF -DINTERPLAY_BUILD_PYTHON=OFF > "$dir/configure.log" ||
+    -DINTERPLAY_WERROR=ON -DINTERPLAY_MPI=OFF -DINTERPLAY_BUILD_BENCH=OFF -DINTERPLAY_BUILD_PYTHON=OFF > "$dir/configure.log" ||
     { cat "$dir/configure.log"; exit 1; }
 }
 

@@ -4,7 +4,8 @@
 # chromium (with a font for its text) runs the browser test of `interplay view` headless; the test
 # drives it over the DevTools protocol from Python's standard library, so nothing comes from npm.
 # clang and its runtimes (libclang-rt-dev: ASan, UBSan, TSan, libFuzzer) are the second compiler
-# and the sanitizer builds (tools/sanitize.sh).
+# and the sanitizer builds (tools/sanitize.sh). OpenMPI (libopenmpi-dev, openmpi-bin) runs eval, fit
+# and scale as ranks under mpirun (docs/cluster.md) and its tests (label mpi).
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
@@ -13,6 +14,7 @@ packages=(
   python3 python3-matplotlib python3-dev python3-numpy python3-pytest pybind11-dev
   chromium fonts-liberation
   clang libclang-rt-dev
+  libopenmpi-dev openmpi-bin
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -8,6 +8,7 @@ interplay_module(eval
     src/interacting.cpp
     src/evaluation.cpp
     src/eval_report.cpp
+    src/eval_parts.cpp
     src/breakdown.cpp
     src/view_data.cpp
     src/fit.cpp

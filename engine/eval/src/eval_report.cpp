@@ -129,6 +129,21 @@ std::string evalReportToJson(const EvalReport& r, int indent) {
   j["runtime"] = {{"ms_per_step_mean", r.ms_per_step_mean}, {"ms_per_step_p99", r.ms_per_step_p99},
                   {"agents_per_step_mean", r.agents_per_step_mean}, {"steps", r.steps},
                   {"step_s", r.step_s}, {"timed_model", r.runtime_model}, {"models", per_model}, {"wall_s", r.wall_s}};
+  if (!r.ranks.empty()) {
+    nlohmann::json ranks = nlohmann::json::array();
+    double busy = 0.0;
+    for (const EvalReport::RankRuntime& k : r.ranks) {
+      ranks.push_back({{"rank", k.rank}, {"files", k.files}, {"failed", k.failed}, {"cost_rows", k.cost}, {"busy_s", k.busy_s}});
+      busy += k.busy_s;
+    }
+    j["runtime"]["ranks"] = r.ranks.size();
+    j["runtime"]["per_rank"] = ranks;
+    j["runtime"]["busy_s_total"] = busy;
+  }
+  if (!r.failed.empty()) {
+    j["complete"] = false;
+    j["failed"] = r.failed;
+  }
   j["samples"] = r.samples;
   j["interacting_samples"] = r.interacting_samples;
   j["route_unmatched"] = r.route_unmatched;
@@ -246,6 +261,15 @@ std::string evalReportTable(const EvalReport& r) {
   out << "Measurements: " << r.measurements << " (" << r.measurements_off_map << " off the map's lanes); " << r.vehicle_tracks
       << " vehicle tracks, " << r.pedestrian_tracks << " pedestrian/bicycle tracks ignored; wall time " << cell(r.wall_s, 1)
       << " s\n";
+  if (!r.ranks.empty()) {
+    out << "Ranks: " << r.ranks.size() << " (busy s per rank:";
+    for (const EvalReport::RankRuntime& k : r.ranks) out << " " << cell(k.busy_s, 1);
+    out << ")\n";
+  }
+  if (!r.failed.empty()) {
+    out << "\nINCOMPLETE: " << r.failed.size() << " file(s) failed, the figures above leave them out:\n";
+    for (const std::string& f : r.failed) out << "  FAILED " << f << "\n";
+  }
   return out.str();
 }
 

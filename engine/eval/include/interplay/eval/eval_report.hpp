@@ -48,12 +48,23 @@ struct EvalReport {
   std::string runtime_model;          ///< whose updates the runtime figures time
   double ms_per_step_mean = 0.0, ms_per_step_p99 = 0.0, agents_per_step_mean = 0.0;
   std::size_t steps = 0;
+  double agents_step_sum = 0.0;       ///< agents tracked, summed over the steps
   std::size_t samples = 0, interacting_samples = 0;
   std::size_t route_determined = 0, route_ambiguous = 0, route_unmatched = 0, route_no_hypotheses = 0;
   std::size_t sidecar_checked = 0, sidecar_agree = 0;  ///< samples with a true route given, matched to it
   std::size_t measurements = 0, measurements_off_map = 0;
   std::size_t vehicle_tracks = 0, pedestrian_tracks = 0;
   double wall_s = 0.0;
+  /// Under mpirun (docs/cluster.md): what every rank did; empty for one process's evaluate().
+  struct RankRuntime {
+    int rank = 0;
+    std::size_t files = 0, failed = 0;
+    double cost = 0.0;    ///< the assigned length (track rows)
+    double busy_s = 0.0;  ///< time in its files' evaluation
+  };
+  std::vector<RankRuntime> ranks;
+  /// Files that could not be evaluated ("FILE: error (rank R)"); a report with any is incomplete.
+  std::vector<std::string> failed;
   std::vector<std::string> warnings;
   /// One row per sample and model when EvalOptions::breakdown is set (file, time, model, sample order).
   std::vector<BreakdownRow> breakdown;

@@ -22,6 +22,7 @@
 #include <ostream>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace interplay {
@@ -64,5 +65,29 @@ struct EvalOptions {
 /// InputError for an unknown model, horizons that are not positive multiples of the step, a frame
 /// period that does not divide the step, or no samples at all.
 EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>& files, const EvalOptions& options);
+
+// An evaluation put together from parts, one per file, computed anywhere (`interplay eval` under
+// mpirun, docs/cluster.md). evaluate() is exactly: a frame, evaluateFile() of every file merged
+// into it in file order with mergeEvalReport(), and finishEvalReport(); so parts computed in other
+// processes and merged in the same order give bit-identical metrics.
+
+/// An empty report of the options' models and horizons (what parts are merged into).
+EvalReport evalReportFrame(const EvalOptions& options);
+/// One file's part: its sums and counts (no means, no p99; wall_s its own). `file_index` picks its
+/// true routes (options.true_routes[file_index], when there) and is what options.progress and the
+/// observer see as the file; progress counts this file's frames only. Throws InputError as
+/// evaluate() does, and when options.interpret_csv is set (the INTERPRET cases are numbered across
+/// files: use evaluate()).
+EvalReport evaluateFile(std::shared_ptr<const Map> map, const TrackFile& file, const EvalOptions& options, std::size_t file_index);
+/// Adds a part (of the same models, horizons and step) to `total`: sums, counts, files, warnings,
+/// runtime samples and breakdown rows. Throws Error for a part of another shape.
+void mergeEvalReport(EvalReport& total, const EvalReport& part);
+/// The figures derived from the sums (runtime mean and p99, agents per step, the off-map warning).
+/// Throws InputError when there is no sample at all.
+void finishEvalReport(EvalReport& report, const EvalOptions& options);
+/// A part as bytes (CBOR) and back, losslessly (every double bit for bit), to send it between
+/// processes. parseEvalPart throws Error naming `what` for bytes that are not a part.
+std::string serialiseEvalPart(const EvalReport& part);
+EvalReport parseEvalPart(std::string_view bytes, const std::string& what);
 
 }  // namespace interplay
