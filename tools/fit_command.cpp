@@ -2,6 +2,7 @@
 
 #include "cli_common.hpp"
 #include "eval_command.hpp"
+#include "interplay/cluster/cluster.hpp"
 #include "interplay/error.hpp"
 #include "interplay/eval/fit.hpp"
 #include "interplay/filter/config.hpp"
@@ -125,21 +126,39 @@ int runFit(const FitCommand& cmd) {
   if (cmd.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(cmd.threads));
   options.start.threads = static_cast<unsigned>(cmd.threads);
 
+  // Under mpirun every rank reads and fits the files assigned to it (balanced by length) and the
+  // ranks add up every sum of the fit in file order (docs/cluster.md); alone, all files.
+  std::vector<std::pair<std::string, std::string>> all;  // (map, tracks) in file order
+  for (const FitCommand::Group& g : groups)
+    for (const std::string& t : g.tracks) all.emplace_back(g.map, t);
+  std::vector<double> costs;
+  for (const auto& f : all) costs.push_back(trackFileLength(f.second, 0.0).rows);
+  const std::vector<std::size_t> mine = cluster::itemsOf(cluster::assignByCost(costs, cluster::size()), cluster::rank());
   EvalCommand ec;
   ec.origin = cmd.origin;
   std::vector<FitFile> files;
-  for (const FitCommand::Group& g : groups) {
-    auto map = loadReplayMap(g.map, ec);
-    for (const std::string& t : g.tracks) files.push_back({map, readTrackCsv(t)});
+  std::map<std::string, std::shared_ptr<const Map>> maps;
+  for (const std::size_t i : mine) {
+    auto& map = maps[all[i].first];
+    if (!map) map = loadReplayMap(all[i].first, ec);
+    files.push_back({map, readTrackCsv(all[i].second)});
   }
+  options.file_indices = mine;
+  options.combine = [](const std::vector<double>& rows, std::size_t width) {
+    return fit_detail::sumRowsInFileOrder(cluster::allGather(rows), width);
+  };
   const auto t0 = std::chrono::steady_clock::now();
-  if (cmd.progress)
-    options.progress = [t0](const std::string& stage, double f) { progressBar(stage, f, t0); };
-  const FitReport report = fitModel(files, options);
-  if (cmd.progress) std::cerr << "\n";
-  std::cout << "interplay fit: " << files.size() << " file(s) on " << groups.size() << " map(s), starting from '"
-            << options.start.preset << "'\n\n"
-            << fitReportText(report);
+  const bool bar = cmd.progress && cluster::isRoot();
+  if (bar) options.progress = [t0](const std::string& stage, double f) { progressBar(stage, f, t0); };
+  FitReport report = fitModel(files, options);
+  report.files.clear();
+  for (const auto& f : all) report.files.push_back(f.second);
+  if (bar) std::cerr << "\n";
+  if (!cluster::isRoot()) return 0;
+  std::cout << "interplay fit: " << all.size() << " file(s) on " << groups.size() << " map(s), starting from '"
+            << options.start.preset << "'";
+  if (cluster::size() > 1) std::cout << ", " << cluster::size() << " ranks";
+  std::cout << "\n\n" << fitReportText(report);
   writeFileOnce(cmd.out, toJson(report.config) + "\n", true);
   std::cout << "\nwrote " << cmd.out << "\n";
   if (!cmd.report.empty()) {

@@ -8,8 +8,12 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <condition_variable>
 #include <filesystem>
+#include <mutex>
+#include <thread>
 #include <fstream>
 #include <sstream>
 
@@ -144,4 +148,95 @@ TEST(Fit, TooFewSamplesIsAClearError) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("usable vehicle steps"), std::string::npos);
   }
+}
+
+namespace {
+
+// Two "processes" (threads) that exchange their rows the way MPI's allgather does: every call of
+// combine waits for the other, then both sum all rows in file order.
+class TwoProcessExchange {
+ public:
+  std::vector<double> combine(int who, const std::vector<double>& rows, std::size_t width) {
+    std::unique_lock<std::mutex> lock(m_);
+    const std::size_t round = round_;
+    rows_[static_cast<std::size_t>(who)] = rows;
+    if (++arrived_ == 2) {
+      std::vector<double> all = rows_[0];
+      all.insert(all.end(), rows_[1].begin(), rows_[1].end());
+      result_ = fit_detail::sumRowsInFileOrder(all, width);
+      arrived_ = 0;
+      ++round_;
+      ++calls_;
+      cv_.notify_all();
+    } else {
+      cv_.wait(lock, [&] { return round_ != round; });
+    }
+    return result_;
+  }
+  std::size_t calls() const { return calls_; }
+
+ private:
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::array<std::vector<double>, 2> rows_;
+  std::vector<double> result_;
+  std::size_t arrived_ = 0, round_ = 0, calls_ = 0;
+};
+
+}  // namespace
+
+TEST(Fit, SpreadOverTwoProcessesItFitsWhatOneProcessFits) {
+  const auto map = std::make_shared<const Map>(loadBuiltinMap("intersection4"));
+  FitOptions o = quickOptions();
+  o.max_evaluations = 120;
+  o.likelihood_powers = {1.0, 0.1};  // the tempering's replays are spread too
+  o.filter_duration_s = 8.0;
+  o.start.particles = 100;
+  o.start.threads = 1;
+  const std::vector<TrackFile> t{idmRecording(*map, 1.0, 1.1, 2, "a.csv"), idmRecording(*map, 0.8, 0.9, 3, "b.csv"),
+                                 idmRecording(*map, 1.3, 0.7, 1, "c.csv")};
+  const FitReport one = fitModel({{map, t[0]}, {map, t[1]}, {map, t[2]}}, o);
+
+  TwoProcessExchange exchange;
+  std::array<FitReport, 2> part;
+  const std::array<std::vector<std::size_t>, 2> own{std::vector<std::size_t>{1}, std::vector<std::size_t>{0, 2}};
+  std::vector<std::thread> procs;
+  for (int who = 0; who < 2; ++who)
+    procs.emplace_back([&, who] {
+      FitOptions po = o;
+      po.file_indices = own[static_cast<std::size_t>(who)];
+      po.combine = [&, who](const std::vector<double>& rows, std::size_t width) { return exchange.combine(who, rows, width); };
+      std::vector<FitFile> files;
+      for (const std::size_t i : po.file_indices) files.push_back({map, t[i]});
+      part[static_cast<std::size_t>(who)] = fitModel(files, po);
+    });
+  for (std::thread& p : procs) p.join();
+  EXPECT_GT(exchange.calls(), 50u);
+  for (const FitReport& r : part) {
+    EXPECT_EQ(toJson(r.config), toJson(one.config));
+    EXPECT_EQ(r.samples, one.samples);
+    ASSERT_EQ(r.stages.size(), one.stages.size());
+    for (std::size_t s = 0; s < one.stages.size(); ++s) {
+      EXPECT_EQ(r.stages[s].loglik_after, one.stages[s].loglik_after) << one.stages[s].name;
+      EXPECT_EQ(r.stages[s].evaluations, one.stages[s].evaluations) << one.stages[s].name;
+    }
+    ASSERT_EQ(r.powers.size(), one.powers.size());
+    for (std::size_t g = 0; g < one.powers.size(); ++g) {
+      EXPECT_EQ(r.powers[g].ml_fde_1s, one.powers[g].ml_fde_1s);
+      EXPECT_GT(r.powers[g].ml_fde_1s, 0.0);
+    }
+    FitReport same_files = r;
+    same_files.files = one.files;  // each process lists its own files
+    EXPECT_EQ(fitReportJson(same_files), fitReportJson(one));
+  }
+}
+
+TEST(Fit, RowsAreSummedInFileOrder) {
+  // Rows of files 2, 0, 1 (two values each): summed as file 0, then 1, then 2.
+  const std::vector<double> rows{2, 1.0, 1.0, 0, 1e16, 2.0, 1, -1e16, 3.0};
+  const std::vector<double> s = fit_detail::sumRowsInFileOrder(rows, 2);
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_EQ(s[0], 1.0);  // (1e16 - 1e16) + 1; in row order (1 + 1e16) - 1e16 would be 0
+  EXPECT_EQ(s[1], 6.0);
+  EXPECT_THROW(fit_detail::sumRowsInFileOrder({1.0, 2.0}, 2), Error);
 }

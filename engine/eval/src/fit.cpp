@@ -93,6 +93,18 @@ std::vector<double> nelderMead(const std::function<double(const std::vector<doub
   return pts[best];
 }
 
+std::vector<double> sumRowsInFileOrder(const std::vector<double>& rows, std::size_t width) {
+  if (rows.size() % (width + 1) != 0) throw Error("fit: contributions of " + std::to_string(rows.size()) + " values are not rows of " +
+                                                 std::to_string(width + 1) + " (internal error)");
+  std::vector<std::pair<double, std::size_t>> order;  // (file index, row start)
+  for (std::size_t r = 0; r < rows.size(); r += width + 1) order.emplace_back(rows[r], r);
+  std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<double> out(width, 0.0);
+  for (const auto& [file, start] : order)
+    for (std::size_t i = 0; i < width; ++i) out[i] += rows[start + 1 + i];
+  return out;
+}
+
 }  // namespace fit_detail
 
 namespace {
@@ -115,6 +127,7 @@ struct Sample {
 };
 
 struct Step {
+  std::size_t file = 0;  // the position of its file among this process's files
   SceneTables tables;
   ParticleStore state;
   std::vector<ManeuverBits> known;
@@ -142,8 +155,26 @@ struct Dataset {
   std::size_t starts = 0;
 };
 
+// Sums of per-file contributions over every file of the fit, added in file order: here, or over
+// every process through FitOptions::combine (each process holding some of the files). per_file[k]
+// is the contribution (width values) of this process's k-th file.
+struct FileSums {
+  const FitOptions& options;
+  std::vector<std::size_t> index;  // the global index of this process's k-th file
+  std::vector<double> operator()(const std::vector<std::vector<double>>& per_file, std::size_t width) const {
+    std::vector<double> rows;
+    for (std::size_t k = 0; k < per_file.size(); ++k) {
+      if (per_file[k].size() != width) throw Error("fit: a file's contribution has the wrong size (internal error)");
+      rows.push_back(static_cast<double>(index[k]));
+      rows.insert(rows.end(), per_file[k].begin(), per_file[k].end());
+    }
+    if (options.combine) return options.combine(rows, width);
+    return fit_detail::sumRowsInFileOrder(rows, width);
+  }
+};
+
 // Builds the hindsight steps of one file.
-void addFile(const FitFile& file, const FilterConfig& cfg, Dataset& data) {
+void addFile(const FitFile& file, std::size_t file_pos, const FilterConfig& cfg, Dataset& data) {
   const Map& map = *file.map;
   const TrackFile& tf = file.tracks;
   const double dt = cfg.action.dt_s;
@@ -168,6 +199,7 @@ void addFile(const FitFile& file, const FilterConfig& cfg, Dataset& data) {
       now.push_back({&tr, i});
     }
     Step step;
+    step.file = file_pos;
     std::vector<Route> routes;
     std::vector<VehicleAt> kept;
     for (const VehicleAt& va : now) {
@@ -298,7 +330,7 @@ double clippedAccel(const Sample& s, const kernels::ActionParams& a) { return st
 
 // Sum over every sample of fn(step, sample, model action), in a fixed order (deterministic).
 template <class Fn>
-double sumOverSamples(std::vector<Step>& steps, const kernels::ActionParams& params, bool refresh, Fn fn) {
+double sumOverSamples(std::vector<Step>& steps, const FileSums& sums, const kernels::ActionParams& params, bool refresh, Fn fn) {
   std::vector<double> per_step(steps.size(), 0.0);
   kernels::PropagateParams pp;
   pp.action = params;
@@ -312,9 +344,9 @@ double sumOverSamples(std::vector<Step>& steps, const kernels::ActionParams& par
     for (const Sample& s : st.samples) sum += fn(st, s, modelAction(st, s, p));
     per_step[k] = sum;
   });
-  double total = 0.0;
-  for (double v : per_step) total += v;
-  return total;
+  std::vector<std::vector<double>> per_file(sums.index.size(), std::vector<double>(1, 0.0));
+  for (std::size_t k = 0; k < steps.size(); ++k) per_file[steps[k].file][0] += per_step[k];
+  return sums(per_file, 1).front();
 }
 
 // A parameter fitted within a plausible range [lo, hi]: value = lo + (hi - lo) / (1 + exp(-u)).
@@ -440,15 +472,33 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
   const auto progress = [&](const std::string& stage, double f) {
     if (options.progress) options.progress(stage, f);
   };
+  FileSums sums{options, options.file_indices};
+  if (sums.index.empty())
+    for (std::size_t f = 0; f < files.size(); ++f) sums.index.push_back(f);
+  if (sums.index.size() != files.size())
+    throw InputError("fit: " + std::to_string(options.file_indices.size()) + " file indices for " + std::to_string(files.size()) + " files");
   Dataset data;
+  std::vector<std::vector<double>> counts(files.size());  // per file: vehicle steps, without route, samples, standing s, starts
   for (std::size_t f = 0; f < files.size(); ++f) {
     progress("hindsight routes", static_cast<double>(f) / static_cast<double>(files.size()));
     report.files.push_back(files[f].tracks.path);
-    addFile(files[f], cfg, data);
+    Dataset one;
+    addFile(files[f], f, cfg, one);
+    std::size_t samples = 0;
+    for (Step& st : one.steps) {
+      samples += st.samples.size();
+      data.steps.push_back(std::move(st));
+    }
+    counts[f] = {static_cast<double>(one.vehicle_steps), static_cast<double>(one.without_route), static_cast<double>(samples),
+                 one.standing_s, static_cast<double>(one.starts)};
   }
   progress("hindsight routes", 1.0);
-  std::size_t n_samples = 0;
-  for (const Step& s : data.steps) n_samples += s.samples.size();
+  const std::vector<double> total = sums(counts, 5);
+  data.vehicle_steps = static_cast<std::size_t>(total[0]);
+  data.without_route = static_cast<std::size_t>(total[1]);
+  const auto n_samples = static_cast<std::size_t>(total[2]);
+  data.standing_s = total[3];
+  data.starts = static_cast<std::size_t>(total[4]);
   report.vehicle_steps = data.vehicle_steps;
   report.samples = n_samples;
   report.samples_without_route = data.without_route;
@@ -458,7 +508,7 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
   // --- 1. the action model by maximum likelihood of the recorded accelerations.
   const kernels::ActionParams start_action = cfg.action;
   report.stages.push_back(likelihoodStage("action", start_action, kActionParams, n_samples, options, [&](const kernels::ActionParams& a) {
-    return sumOverSamples(data.steps, a, true, [&](const Step&, const Sample& s, const ModelAction& m) {
+    return sumOverSamples(data.steps, sums, a, true, [&](const Step&, const Sample& s, const ModelAction& m) {
       return logNormal(clippedAccel(s, a), m.accel, a.sigma_accel_mps2);
     });
   }, cfg.action));
@@ -468,7 +518,7 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
   // --- 2. lane keeping by maximum likelihood of the recorded yaw rates.
   const kernels::ActionParams after_accel = cfg.action;
   report.stages.push_back(likelihoodStage("lane keeping", after_accel, kYawParams, n_samples, options, [&](const kernels::ActionParams& a) {
-    return sumOverSamples(data.steps, a, false, [&](const Step&, const Sample& s, const ModelAction& m) {
+    return sumOverSamples(data.steps, sums, a, false, [&](const Step&, const Sample& s, const ModelAction& m) {
       return logNormal(std::clamp(s.yaw_rate, -a.yaw_rate_max_rps, a.yaw_rate_max_rps), m.yaw_rate, a.sigma_yaw_rate_rps);
     });
   }, cfg.action));
@@ -494,9 +544,10 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
           per_step[q][3 * kind + 2] += clippedAccel(s, a) - m.accel;
         }
       });
-      std::array<double, 3 * kInfluenceCount> tot{};
-      for (const auto& arr : per_step)
-        for (std::size_t i = 0; i < tot.size(); ++i) tot[i] += arr[i];
+      std::vector<std::vector<double>> per_file(files.size(), std::vector<double>(3 * kInfluenceCount, 0.0));
+      for (std::size_t q = 0; q < data.steps.size(); ++q)
+        for (std::size_t i = 0; i < 3 * kInfluenceCount; ++i) per_file[data.steps[q].file][i] += per_step[q][i];
+      const std::vector<double> tot = sums(per_file, 3 * kInfluenceCount);
       for (std::size_t kind = 0; kind < kInfluenceCount; ++kind) {
         InfluenceFit& inf = report.influences[kind];
         inf.influence = static_cast<Influence>(kind);
@@ -522,26 +573,27 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
         res[q].push_back({clippedAccel(s, cfg.action) - m.accel, s.yaw_rate - m.yaw_rate});
       }
     });
-    double saa = 0, sa0 = 0, sa1 = 0, syy = 0, sy0 = 0, sy1 = 0;
-    std::size_t pairs = 0;
+    // Per file: saa, sa0, sa1, syy, sy0, sy1, pairs, qx, qy, windows, sum of the window means.
+    std::vector<std::vector<double>> per_file(files.size(), std::vector<double>(11, 0.0));
     std::vector<double> window_means;
-    double qx = 0.0, qy = 0.0;
+    std::vector<std::size_t> window_file;
     const auto per_window = static_cast<std::size_t>(std::llround(kPersistWindow_s / cfg.action.dt_s));
     for (std::size_t q = 0; q < data.steps.size(); ++q)
       for (std::size_t i = 0; i < data.steps[q].samples.size(); ++i) {
         const Sample& s = data.steps[q].samples[i];
-        qx += s.pos_residual_x * s.pos_residual_x;
-        qy += s.pos_residual_y * s.pos_residual_y;
+        std::vector<double>& f = per_file[data.steps[q].file];
+        f[7] += s.pos_residual_x * s.pos_residual_x;
+        f[8] += s.pos_residual_y * s.pos_residual_y;
         if (s.next != std::numeric_limits<std::size_t>::max() && q + 1 < data.steps.size()) {
           const auto [a0, y0] = res[q][i];
           const auto [a1, y1] = res[q + 1][s.next];
-          saa += a0 * a1;
-          sa0 += a0 * a0;
-          sa1 += a1 * a1;
-          syy += y0 * y1;
-          sy0 += y0 * y0;
-          sy1 += y1 * y1;
-          ++pairs;
+          f[0] += a0 * a1;
+          f[1] += a0 * a0;
+          f[2] += a1 * a1;
+          f[3] += y0 * y1;
+          f[4] += y0 * y0;
+          f[5] += y1 * y1;
+          f[6] += 1.0;
         }
       }
     // Windows: follow each chain of samples that starts at a step where the vehicle was not
@@ -560,6 +612,9 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
           sum += res[cq][ci].first;
           if (++count == per_window) {
             window_means.push_back(sum / static_cast<double>(count));
+            window_file.push_back(data.steps[q].file);
+            per_file[data.steps[q].file][9] += 1.0;
+            per_file[data.steps[q].file][10] += window_means.back();
             sum = 0.0;
             count = 0;
           }
@@ -569,6 +624,14 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
           ci = nx;
         }
       }
+    const std::vector<double> tot = sums(per_file, 11);
+    const double saa = tot[0], sa0 = tot[1], sa1 = tot[2], syy = tot[3], sy0 = tot[4], sy1 = tot[5], qx = tot[7], qy = tot[8];
+    const auto pairs = static_cast<std::size_t>(tot[6]);
+    const auto windows = static_cast<std::size_t>(tot[9]);
+    const double mean_w = windows > 0 ? tot[10] / static_cast<double>(windows) : 0.0;
+    std::vector<std::vector<double>> squares(files.size(), std::vector<double>(1, 0.0));
+    for (std::size_t w = 0; w < window_means.size(); ++w) squares[window_file[w]][0] += (window_means[w] - mean_w) * (window_means[w] - mean_w);
+    const double var_w = sums(squares, 1).front() / static_cast<double>(std::max<std::size_t>(1, windows - (windows > 0 ? 1 : 0)));
     const double dt = cfg.action.dt_s;
     FitStage st;
     st.name = "continuity and noise";
@@ -581,11 +644,8 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
     cfg.action.rollout_yaw_relax_s = tau(rho_y);
     // The rollouts take the model's mean action: the fitted sampling mean.
     cfg.action.rollout_sigma_factor = cfg.action.sampling_sigma_factor;
-    double mean_w = 0.0, var_w = 0.0;
-    for (double w : window_means) mean_w += w / static_cast<double>(window_means.size());
-    for (double w : window_means) var_w += (w - mean_w) * (w - mean_w) / static_cast<double>(std::max<std::size_t>(1, window_means.size() - 1));
     const double spread_before = cfg.mode_speed_spread_mps2;
-    cfg.mode_speed_spread_mps2 = window_means.size() > 1 ? std::sqrt(var_w) : 0.0;
+    cfg.mode_speed_spread_mps2 = windows > 1 ? std::sqrt(var_w) : 0.0;
     const StateSigma q_before = cfg.process_noise;
     cfg.process_noise.x_m = std::sqrt(qx / N);
     cfg.process_noise.y_m = std::sqrt(qy / N);
@@ -596,7 +656,7 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
         {"/action/rollout_yaw_relax_s", before.rollout_yaw_relax_s, cfg.action.rollout_yaw_relax_s, std::nan("")},
         {"/action/rollout_sigma_factor", before.rollout_sigma_factor, cfg.action.rollout_sigma_factor, std::nan("")},
         {"/mode_speed_spread_mps2", spread_before, cfg.mode_speed_spread_mps2,
-         window_means.size() > 1 ? cfg.mode_speed_spread_mps2 / std::sqrt(2.0 * static_cast<double>(window_means.size() - 1)) : std::nan("")},
+         windows > 1 ? cfg.mode_speed_spread_mps2 / std::sqrt(2.0 * static_cast<double>(windows - 1)) : std::nan("")},
         {"/process_noise/x_m", q_before.x_m, cfg.process_noise.x_m, std::nan("")},
         {"/process_noise/y_m", q_before.y_m, cfg.process_noise.y_m, std::nan("")},
         {"/standing_start_rate_per_s", rate_before, cfg.standing_start_rate_per_s,
@@ -604,7 +664,7 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
     };
     std::ostringstream note;
     note << "lag-one residual autocorrelation: acceleration " << rho_a << ", yaw rate " << rho_y << " (" << pairs
-         << " pairs); " << window_means.size() << " windows of " << kPersistWindow_s << " s for the spread; "
+         << " pairs); " << windows << " windows of " << kPersistWindow_s << " s for the spread; "
          << data.starts << " starts in " << data.standing_s << " s standing; Q_theta and Q_v are kept (the recorded "
          << "action explains heading and speed exactly, so their residuals carry no information)";
     st.note = note.str();
@@ -613,36 +673,30 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
 
   // --- 6. tempering by the route log score of filter replays.
   if (!options.likelihood_powers.empty()) {
-    std::map<const Map*, std::vector<std::size_t>> by_map;
-    for (std::size_t f = 0; f < files.size(); ++f) by_map[files[f].map.get()].push_back(f);
     double best = std::numeric_limits<double>::infinity();
     double best_power = cfg.likelihood_power;
     for (std::size_t g = 0; g < options.likelihood_powers.size(); ++g) {
       const double power = options.likelihood_powers[g];
       PowerScore score;
       score.power = power;
-      double kl_sum = 0.0, f1 = 0.0, f3 = 0.0;
-      std::size_t kl_n = 0, f1_n = 0, f3_n = 0;
-      for (const auto& [map_ptr, idx] : by_map) {
-        std::vector<TrackFile> tfs;
-        for (std::size_t f : idx)
-          tfs.push_back(options.filter_duration_s > 0.0 ? sliceTracks(files[f].tracks, options.filter_duration_s) : files[f].tracks);
+      // Every file replayed on its own (the parts of an evaluation), summed in file order.
+      std::vector<std::vector<double>> per_file(files.size());
+      for (std::size_t f = 0; f < files.size(); ++f) {
         EvalOptions eo;
         eo.models = {"interactive"};
         eo.horizons_s = {1.0, 3.0};
         eo.filter = cfg;
         eo.filter.likelihood_power = power;
         eo.max_combinations = 64;
-        eo.progress = [&](const EvalProgress&) {};
-        const EvalReport er = evaluate(files[idx.front()].map, tfs, eo);
+        const TrackFile tf = options.filter_duration_s > 0.0 ? sliceTracks(files[f].tracks, options.filter_duration_s) : files[f].tracks;
+        const EvalReport er = evaluateFile(files[f].map, tf, eo, sums.index[f]);
         const MetricSet& m = er.models.front().all;
-        kl_sum += m.route_kl.sum;
-        kl_n += m.route_kl.n;
-        f1 += m.ml_fde[0].sum;
-        f1_n += m.ml_fde[0].n;
-        f3 += m.ml_fde[1].sum;
-        f3_n += m.ml_fde[1].n;
+        per_file[f] = {m.route_kl.sum, static_cast<double>(m.route_kl.n), m.ml_fde[0].sum, static_cast<double>(m.ml_fde[0].n),
+                       m.ml_fde[1].sum, static_cast<double>(m.ml_fde[1].n)};
       }
+      const std::vector<double> tot = sums(per_file, 6);
+      const double kl_sum = tot[0], f1 = tot[2], f3 = tot[4];
+      const auto kl_n = static_cast<std::size_t>(tot[1]), f1_n = static_cast<std::size_t>(tot[3]), f3_n = static_cast<std::size_t>(tot[5]);
       score.route_kl = kl_n > 0 ? kl_sum / static_cast<double>(kl_n) : std::nan("");
       score.ml_fde_1s = f1_n > 0 ? f1 / static_cast<double>(f1_n) : std::nan("");
       score.ml_fde_3s = f3_n > 0 ? f3 / static_cast<double>(f3_n) : std::nan("");

@@ -48,6 +48,16 @@ struct FitOptions {
   double filter_duration_s = 60.0;           ///< seconds of each file replayed per power (0: all)
   /// Progress: stage name and a fraction in [0, 1] of that stage.
   std::function<void(const std::string&, double)> progress;
+  /// A fit spread over processes (`interplay fit` under mpirun, docs/cluster.md): each holds some
+  /// of the files, `file_indices` their places among all files (empty: 0, 1, ...), and `combine`
+  /// sums the files' contributions over every process. Its rows are this process's files, each
+  /// its index and then `width` values; it returns the sums over all files of all processes,
+  /// added in file order (as fit_detail::sumRowsInFileOrder does for one process), the same on
+  /// every process. Every sum of the fit (the likelihoods at every simplex point, the influences,
+  /// the residual statistics, the tempering's replays) is such a sum, so the fitted parameters
+  /// equal one process's. Empty: this process has every file.
+  std::vector<std::size_t> file_indices;
+  std::function<std::vector<double>(const std::vector<double>& rows, std::size_t width)> combine;
 };
 
 /// One fitted parameter: its configuration key (JSON path), start and fitted value, standard error
@@ -109,6 +119,10 @@ namespace fit_detail {
 /// shrink 1/2), initial simplex x0 + step e_i, until the spread of the simplex values is below
 /// tolerance or max_evaluations is reached. Deterministic. Returns the best point; evaluations
 /// receives the number of calls.
+/// The sums over rows of (file index, `width` values), added in increasing file index (rows of
+/// one index in their order). Throws Error when rows.size() is not a multiple of width + 1.
+std::vector<double> sumRowsInFileOrder(const std::vector<double>& rows, std::size_t width);
+
 std::vector<double> nelderMead(const std::function<double(const std::vector<double>&)>& f, std::vector<double> x0,
                                double step, std::size_t max_evaluations, double tolerance, std::size_t& evaluations);
 
