@@ -96,11 +96,11 @@ add_test(NAME cli.no_overwrite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/te
 if(INTERPLAY_MPI AND MPIEXEC_EXECUTABLE)
   add_test(NAME mpi.cluster COMMAND ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe -np 3
                                     $<TARGET_FILE:interplay_tests_cluster> --gtest_filter=ClusterRanks.*)
-  foreach(_command eval fit)
+  foreach(_command eval fit scale)
     add_test(NAME mpi.${_command} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_mpi.sh $<TARGET_FILE:interplay>
                                           ${MPIEXEC_EXECUTABLE} ${_command})
   endforeach()
-  set_tests_properties(mpi.cluster mpi.eval mpi.fit PROPERTIES LABELS mpi SKIP_RETURN_CODE 77 TIMEOUT 300)
+  set_tests_properties(mpi.cluster mpi.eval mpi.fit mpi.scale PROPERTIES LABELS mpi SKIP_RETURN_CODE 77 TIMEOUT 300)
 elseif(INTERPLAY_MPI)
   message(STATUS "interplay: mpi tests not added (no mpiexec found)")
 endif()

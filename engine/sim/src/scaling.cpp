@@ -158,7 +158,9 @@ ScaleResult runScaleConfig(const ScaleOptions& o, std::size_t agents, std::size_
   return r;
 }
 
-ScaleReport runScaleStudy(const ScaleOptions& o, const ScaleProgress& progress) {
+namespace {
+
+void checkScaleOptions(const ScaleOptions& o) {
   if (o.agents.empty() || o.particles.empty() || o.threads.empty())
     throw InputError("scale: the agent, particle and thread lists must not be empty");
   for (std::size_t k : o.agents)
@@ -171,6 +173,94 @@ ScaleReport runScaleStudy(const ScaleOptions& o, const ScaleProgress& progress) 
   if (o.steps == 0) throw InputError("scale: steps must be positive");
   if (!(o.horizon_s > 0.0)) throw InputError("scale: the prediction horizon must be positive");
   (void)loadBuiltinMap(o.map);  // unknown names fail here, before any work
+  (void)preset(o.preset);
+}
+
+// Speed-ups against the 1-thread run of the same (K, N).
+void addSpeedups(std::vector<ScaleResult>& results) {
+  for (ScaleResult& r : results) {
+    if (r.skipped) continue;
+    for (const ScaleResult& one : results)
+      if (!one.skipped && one.threads == 1 && one.agents == r.agents && one.particles == r.particles) {
+        r.speedup_filter = r.filter_ms_median > 0.0 ? one.filter_ms_median / r.filter_ms_median : 0.0;
+        const double a = one.filter_ms_median + one.predict_ms_median, b = r.filter_ms_median + r.predict_ms_median;
+        r.speedup_total = b > 0.0 ? a / b : 0.0;
+      }
+  }
+}
+
+}  // namespace
+
+std::vector<ScaleConfig> scaleConfigurations(const ScaleOptions& o) {
+  checkScaleOptions(o);
+  auto agents = o.agents, particles = o.particles;
+  auto threads = o.threads;
+  std::sort(agents.begin(), agents.end());
+  std::sort(particles.begin(), particles.end());
+  std::sort(threads.begin(), threads.end());
+  std::vector<ScaleConfig> out;
+  for (std::size_t K : agents)
+    for (std::size_t N : particles)
+      for (unsigned T : threads) out.push_back({K, N, T});
+  return out;
+}
+
+ScaleReport assembleScaleReport(const ScaleOptions& o, std::vector<ScaleResult> results, double wall_s) {
+  if (o.cap_ms > 0.0)
+    throw InputError("scale: a study put together from parts runs every configuration: the cap (--cap-ms) needs the timings in order");
+  const std::vector<ScaleConfig> configs = scaleConfigurations(o);
+  if (results.size() != configs.size())
+    throw InputError("scale: " + std::to_string(results.size()) + " results for " + std::to_string(configs.size()) + " configurations");
+  for (std::size_t i = 0; i < configs.size(); ++i)
+    if (results[i].agents != configs[i].agents || results[i].particles != configs[i].particles || results[i].threads != configs[i].threads)
+      throw InputError("scale: result " + std::to_string(i) + " is not of configuration K=" + std::to_string(configs[i].agents) +
+                       " N=" + std::to_string(configs[i].particles) + " threads=" + std::to_string(configs[i].threads));
+  ScaleReport rep;
+  rep.options = o;
+  rep.dt_s = preset(o.preset).action.dt_s;
+  rep.hardware_threads = std::thread::hardware_concurrency();
+  rep.results = std::move(results);
+  addSpeedups(rep.results);
+  rep.wall_s = wall_s;
+  return rep;
+}
+
+std::string scaleResultBytes(const ScaleResult& r) {
+  const json j = {{"k", r.agents}, {"n", r.particles}, {"t", r.threads}, {"skipped", r.skipped}, {"why", r.skip_reason},
+                  {"v", {r.filter_ms_median, r.filter_ms_p90, r.ms_hypotheses, r.ms_propagate, r.ms_weight, r.ms_resample, r.ms_other,
+                         r.predict_ms_median, r.predict_ms_p90, r.updates_per_s, r.ess_median, r.pruned_probability, r.related_mean,
+                         r.speedup_filter, r.speedup_total, r.wall_s}},
+                  {"c", {r.combinations_total, r.combinations_rolled}}, {"budget", r.fits_budget}};
+  const std::vector<std::uint8_t> b = json::to_cbor(j);
+  return {b.begin(), b.end()};
+}
+
+ScaleResult parseScaleResult(std::string_view bytes, const std::string& what) {
+  try {
+    const json j = json::from_cbor(bytes.begin(), bytes.end());
+    ScaleResult r;
+    r.agents = j.at("k").get<std::size_t>();
+    r.particles = j.at("n").get<std::size_t>();
+    r.threads = j.at("t").get<unsigned>();
+    r.skipped = j.at("skipped").get<bool>();
+    r.skip_reason = j.at("why").get<std::string>();
+    const json& v = j.at("v");
+    double* d[] = {&r.filter_ms_median, &r.filter_ms_p90, &r.ms_hypotheses, &r.ms_propagate, &r.ms_weight, &r.ms_resample,
+                   &r.ms_other, &r.predict_ms_median, &r.predict_ms_p90, &r.updates_per_s, &r.ess_median, &r.pruned_probability,
+                   &r.related_mean, &r.speedup_filter, &r.speedup_total, &r.wall_s};
+    if (v.size() != std::size(d)) throw InputError(what + ": a scaling result of " + std::to_string(v.size()) + " values");
+    for (std::size_t i = 0; i < std::size(d); ++i) *d[i] = v.at(i).get<double>();
+    r.combinations_total = j.at("c").at(0).get<std::size_t>();
+    r.combinations_rolled = j.at("c").at(1).get<std::size_t>();
+    r.fits_budget = j.at("budget").get<bool>();
+    return r;
+  } catch (const json::exception& e) {
+    throw InputError(what + ": not a readable scaling result (" + e.what() + ")");
+  }
+}
+
+ScaleReport runScaleStudy(const ScaleOptions& o, const ScaleProgress& progress) {
+  checkScaleOptions(o);
   const FilterConfig cfg = preset(o.preset);
 
   const auto t_start = Clock::now();
@@ -232,16 +322,7 @@ ScaleReport runScaleStudy(const ScaleOptions& o, const ScaleProgress& progress) 
         const ScaleResult& done = rep.results.back();
         costs.push_back({K, N, T, done.filter_ms_median, done.predict_ms_median});
       }
-  // Speed-ups against the 1-thread run of the same (K, N).
-  for (ScaleResult& r : rep.results) {
-    if (r.skipped) continue;
-    for (const ScaleResult& one : rep.results)
-      if (!one.skipped && one.threads == 1 && one.agents == r.agents && one.particles == r.particles) {
-        r.speedup_filter = r.filter_ms_median > 0.0 ? one.filter_ms_median / r.filter_ms_median : 0.0;
-        const double a = one.filter_ms_median + one.predict_ms_median, b = r.filter_ms_median + r.predict_ms_median;
-        r.speedup_total = b > 0.0 ? a / b : 0.0;
-      }
-  }
+  addSpeedups(rep.results);
   if (progress) progress(total, total, ScaleResult{});
   rep.wall_s = msSince(t_start) * 1e-3;
   return rep;

@@ -10,6 +10,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace interplay {
@@ -95,6 +96,25 @@ ScaleResult runScaleConfig(const ScaleOptions& options, std::size_t agents, std:
 
 /// Runs the study. Throws InputError for empty lists, zeros, or an unknown map or preset.
 ScaleReport runScaleStudy(const ScaleOptions& options, const ScaleProgress& progress = {});
+
+// A study spread over processes (`interplay scale` under mpirun, docs/cluster.md): every process
+// runs whole configurations (runScaleConfig) and one puts the results together in the study's order.
+
+/// One configuration of a study.
+struct ScaleConfig {
+  std::size_t agents = 0, particles = 0;
+  unsigned threads = 1;
+};
+/// The configurations in the study's order (K, then N, then threads, each ascending). Throws
+/// InputError as runScaleStudy does.
+std::vector<ScaleConfig> scaleConfigurations(const ScaleOptions& options);
+/// The study of `results` (one per configuration, in that order) with the speed-ups added, as
+/// runScaleStudy reports it. Throws InputError when options.cap_ms > 0 (the cap skips by the timings
+/// in order, which a spread study does not have) or when the results do not match the configurations.
+ScaleReport assembleScaleReport(const ScaleOptions& options, std::vector<ScaleResult> results, double wall_s);
+/// A result as bytes (CBOR, every double exact) and back; parseScaleResult throws InputError naming `what`.
+std::string scaleResultBytes(const ScaleResult& result);
+ScaleResult parseScaleResult(std::string_view bytes, const std::string& what);
 
 /// JSON (one object: options, machine, results) and CSV (one header line, one line per result).
 std::string toJson(const ScaleReport& report);
