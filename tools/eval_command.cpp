@@ -303,6 +303,7 @@ int reportDistributed(const EvalCommand& cmd, const std::vector<Job>& jobs, cons
     rt.rank = static_cast<int>(r);
     rt.busy_s = j.at("busy_s").get<double>();
     rt.cost = j.at("cost").get<double>();
+    rt.message_bytes = bundles[r].size();
     for (const nlohmann::json& item : j.at("items")) {
       const auto i = item.at("i").get<std::size_t>();
       if (i >= jobs.size()) throw Error(what + ": file " + std::to_string(i) + " of " + std::to_string(jobs.size()));

@@ -150,7 +150,15 @@ std::vector<std::string> gatherOnRoot(const std::string& mine, const std::functi
     finishPendingSends();
     std::string msg(1, kResult);
     msg += mine;
-    check(MPI_Send(msg.data(), checkedCount(msg.size(), "a result"), MPI_BYTE, 0, kTag, MPI_COMM_WORLD), "MPI_Send");
+    // Sent without blocking, then waited for asleep: a rank that is done early leaves its core
+    // to the ranks still working (a blocking send of a large message spins until rank 0 takes it).
+    MPI_Request request = MPI_REQUEST_NULL;
+    check(MPI_Isend(msg.data(), checkedCount(msg.size(), "a result"), MPI_BYTE, 0, kTag, MPI_COMM_WORLD, &request), "MPI_Isend");
+    for (int done = 0;;) {
+      check(MPI_Test(&request, &done, MPI_STATUS_IGNORE), "MPI_Test");
+      if (done) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
     return {};
   }
   g_results[0] = mine;

@@ -2,6 +2,7 @@
 #include "interplay/cluster/cluster.hpp"
 
 #include <cstdlib>
+#include <iostream>
 
 namespace interplay::cluster {
 
@@ -9,7 +10,18 @@ namespace {
 std::uint64_t g_done = 0;
 }
 
-Session::Session(int&, char**&) {}
+// Started by mpirun with several ranks, every copy would do the whole work and write the same
+// files: refuse, saying why.
+Session::Session(int&, char**&) {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"}) {
+    const char* n = std::getenv(v);
+    if (n != nullptr && std::atoi(n) > 1) {
+      std::cerr << "interplay: started as one of " << n << " MPI ranks (" << v << "), but built without MPI "
+                << "(INTERPLAY_MPI=OFF): run it without the launcher, or build it with MPI (docs/cluster.md)\n";
+      std::exit(2);
+    }
+  }
+}
 Session::~Session() = default;
 
 int rank() { return 0; }

@@ -133,7 +133,8 @@ std::string evalReportToJson(const EvalReport& r, int indent) {
     nlohmann::json ranks = nlohmann::json::array();
     double busy = 0.0;
     for (const EvalReport::RankRuntime& k : r.ranks) {
-      ranks.push_back({{"rank", k.rank}, {"files", k.files}, {"failed", k.failed}, {"cost_rows", k.cost}, {"busy_s", k.busy_s}});
+      ranks.push_back({{"rank", k.rank}, {"files", k.files}, {"failed", k.failed}, {"cost_rows", k.cost}, {"busy_s", k.busy_s},
+                       {"message_bytes", k.message_bytes}});
       busy += k.busy_s;
     }
     j["runtime"]["ranks"] = r.ranks.size();

@@ -61,6 +61,7 @@ struct EvalReport {
     std::size_t files = 0, failed = 0;
     double cost = 0.0;    ///< the assigned length (track rows)
     double busy_s = 0.0;  ///< time in its files' evaluation
+    std::size_t message_bytes = 0;  ///< what it sent to rank 0 (its files' parts)
   };
   std::vector<RankRuntime> ranks;
   /// Files that could not be evaluated ("FILE: error (rank R)"); a report with any is incomplete.
