@@ -150,6 +150,12 @@ py::dict diagnosticsDict(const FilterDiagnostics& g) {
   d["agent_reinitialisations"] = g.agent_reinitialisations;
   d["weight_collapses"] = g.weight_collapses;
   d["route_resets"] = g.route_resets;
+  d["fallback_agents"] = g.fallback_agents;
+  d["fallback_total"] = g.fallback_total;
+  d["fallback_promotions"] = g.fallback_promotions;
+  d["steps_without_update"] = g.steps_without_update;
+  d["tracks_resumed"] = g.tracks_resumed;
+  d["duplicates_dropped"] = g.duplicates_dropped;
   d["ms_hypotheses"] = g.ms_hypotheses;
   d["ms_propagate"] = g.ms_propagate;
   d["ms_weight"] = g.ms_weight;
@@ -283,6 +289,14 @@ PYBIND11_MODULE(interplay, m) {
         for (const auto& a : p.agents) ids.push_back(a.id);
         return vectorArray(ids);
       })
+      .def_property_readonly("fallback_ids", [](const ScenePrediction& p) {
+        std::vector<AgentId> ids;
+        for (const auto& a : p.agents)
+          if (a.fallback) ids.push_back(a.id);
+        return vectorArray(ids);
+      }, "Ids of the agents predicted by the lane-cv fallback (beyond the joint filter's 64 agents at once).")
+      .def("is_fallback", [](const ScenePrediction& p, AgentId id) { return agentOf(p, id).fallback; }, py::arg("agent_id"),
+           "True when the agent's modes come from the lane-cv fallback, not the scene model.")
       .def("modes", [](const ScenePrediction& p, AgentId id) { return modeArrays(agentOf(p, id)); }, py::arg("agent_id"),
            "(probabilities (M,), points (M, H, 5) = t, x, y, theta, v, sigmas (M, H)), most probable first.")
       .def("mode_routes", [](const ScenePrediction& p, AgentId id) {

@@ -72,6 +72,17 @@ interplay_test_suite(sim USES sim SOURCES
 interplay_test_suite(api USES api SOURCES
   test_engine.cpp
   test_engine_threads.cpp)
+# Reliability (docs/reliability.md): busy scenes beyond the joint filter's capacity, faults in
+# real recordings, through the Engine, the C ABI and eval.
+interplay_test_suite(reliability USES api eval sim SOURCES
+  test_busy_scene.cpp
+  test_faults.cpp)
+# The C ABI as a C caller links it: libinterplay.so alone.
+add_executable(interplay_tests_reliability_c_api reliability/test_busy_c_api.cpp)
+target_link_libraries(interplay_tests_reliability_c_api PRIVATE interplay::interplay GTest::gtest GTest::gtest_main
+                                                                nlohmann_json::nlohmann_json interplay_warnings)
+target_compile_definitions(interplay_tests_reliability_c_api PRIVATE INTERPLAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(interplay_tests_reliability_c_api DISCOVERY_TIMEOUT 60)
 
 # The command-line program, end to end.
 add_test(NAME cli.map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_test.sh $<TARGET_FILE:interplay>)

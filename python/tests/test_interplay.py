@@ -228,3 +228,32 @@ def test_fitted_preset_splits_modes_into_variants():
     assert set(variants) <= {"nominal", "slow", "fast", "waits"}
     assert variants[0] == "nominal"
     assert abs(probs.sum() - 1.0) < 1e-9
+
+
+def test_busy_scene_beyond_the_joint_filter_uses_the_lane_cv_fallback():
+    """100 vehicles at once: the first 64 in the joint filter, the others predicted by lane-cv and
+    flagged; nothing throws (docs/reliability.md, "Busy scenes")."""
+    m = interplay.load_map("builtin:grid")
+    lanes = m.lane_ids()
+    assert len(lanes) >= 100
+    starts = []
+    for lane in lanes[:100]:
+        line = m.centerline(int(lane))
+        k = len(line) // 2
+        d = line[min(k + 1, len(line) - 1)] - line[max(k - 1, 0)]
+        starts.append((line[k][0], line[k][1], math.atan2(d[1], d[0])))
+    ids = np.arange(1, 101, dtype=np.int64)
+    engine = interplay.Engine("builtin:grid", config={"particles": 64, "seed": 4}, threads=1)
+    for k in range(3):
+        t = 0.2 * k
+        states = np.array([[x + 8.0 * t * math.cos(h), y + 8.0 * t * math.sin(h), h, 8.0] for x, y, h in starts])
+        engine.update(t, ids, states)
+    d = engine.diagnostics()
+    assert d["agents"] == 64 and d["fallback_agents"] == 36 and d["fallback_total"] == 36
+    assert len(engine.intentions()) == 64
+    p = engine.predict(horizon_s=2.0, max_combinations=4)
+    assert len(p.agent_ids) == 100
+    assert list(p.fallback_ids) == list(range(65, 101))
+    assert p.is_fallback(65) and not p.is_fallback(64)
+    probs, points, _ = p.modes(80)
+    assert points.shape[0] == probs.shape[0] >= 1 and np.all(np.isfinite(points))

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -137,6 +138,25 @@ TEST(TrackReader, FrameGapsAreCounted) {
   EXPECT_EQ(f.frame_gaps, 2u);
 }
 
+// A duplicated row (an exact copy, anywhere in the file) is dropped, counted and warned about with
+// the line of the first copy; the track is as if it had been written once.
+TEST(TrackReader, DuplicateRowsAreDroppedAndCounted) {
+  const std::string rows = "1,1,100,car,1,0,10,0,0,4,2\n1,2,200,car,2,0,10,0,0,4,2\n";
+  const TrackFile clean = parse(kHeader + rows);
+  const TrackFile f = parse(kHeader + rows + "1,1,100,car,1,0,10,0,0,4,2\n1,2,200,car,2,0,10,0,0,4,2\n1,2,200,car,2,0,10,0,0,4,2\n");
+  EXPECT_EQ(clean.duplicate_rows, 0u);
+  EXPECT_EQ(f.duplicate_rows, 3u);
+  EXPECT_EQ(f.first_duplicate_line, 4u);
+  ASSERT_EQ(f.vehicles.size(), 1u);
+  ASSERT_EQ(f.vehicles[0].points.size(), 2u);
+  EXPECT_EQ(f.vehicles[0].points[1].x, 2.0);
+  EXPECT_EQ(f.frame_gaps, 0u);
+  const bool warned = std::any_of(f.warnings.begin(), f.warnings.end(), [](const std::string& w) {
+    return w.find("t.csv: 3 duplicate rows dropped") != std::string::npos && w.find("line 4") != std::string::npos;
+  });
+  EXPECT_TRUE(warned);
+}
+
 TEST(TrackReader, BadInputGivesClearErrors) {
   const std::string h = kHeader;
   EXPECT_NE(errorOf("").find("t.csv: empty file"), std::string::npos);
@@ -151,7 +171,7 @@ TEST(TrackReader, BadInputGivesClearErrors) {
   EXPECT_NE(errorOf(h + "1,1,100,car,1,nan,10,0,0,4,2\n").find("not finite"), std::string::npos);
   EXPECT_NE(errorOf(h + "1,1.5,100,car,1,0,10,0,0,4,2\n").find("column 'frame_id': expected an integer"), std::string::npos);
   EXPECT_NE(errorOf(h + "1,1,100,car,1,0,10,0,0,-4,2\n").find("length and width must be positive"), std::string::npos);
-  EXPECT_NE(errorOf(h + "1,1,100,car,1,0,10,0,0,4,2\n1,1,100,car,2,0,10,0,0,4,2\n").find("has frame 1 twice (also on line 2)"),
+  EXPECT_NE(errorOf(h + "1,1,100,car,1,0,10,0,0,4,2\n1,1,100,car,2,0,10,0,0,4,2\n").find("has frame 1 twice with different values (also on line 2)"),
             std::string::npos);
   EXPECT_NE(errorOf(h + "1,1,100,car,1,0,10,0,0,4,2\n1,2,250,car,2,0,10,0,0,4,2\n").find("t.csv:3: timestamp_ms 250"),
             std::string::npos);

@@ -62,7 +62,7 @@ struct interplay_engine {
     clearPrediction();
     for (const auto& a : p.agents)
       for (const auto& m : a.modes) {
-        modes.push_back({a.id, m.probability, points.size(), m.points.size(), m.left_map ? 1 : 0});
+        modes.push_back({a.id, m.probability, points.size(), m.points.size(), m.left_map ? 1 : 0, a.fallback ? 1 : 0});
         for (std::size_t k = 0; k < m.points.size(); ++k) {
           const auto& q = m.points[k];
           points.push_back({q.t_s, q.x, q.y, q.theta, q.v, k < m.sigma_m.size() ? m.sigma_m[k] : 0.0});
@@ -343,7 +343,8 @@ interplay_status interplay_diagnostics_get(const interplay_engine* engine, inter
   return guarded(what, [&] {
     const interplay::FilterDiagnostics d = e->engine.diagnostics();
     *out = {d.step, d.time_s, d.agents, d.particles, d.ess, d.reinjected, d.ms_hypotheses,
-            d.ms_propagate, d.ms_weight, d.ms_resample, d.ms_total};
+            d.ms_propagate, d.ms_weight, d.ms_resample, d.ms_total, d.fallback_agents,
+            d.agent_reinitialisations, d.tracks_resumed, d.steps_without_update, d.duplicates_dropped};
     return INTERPLAY_OK;
   });
 }

@@ -212,7 +212,8 @@ ScenePrediction Engine::predict(const PredictOptions& options) const {
 
 FilterDiagnostics Engine::diagnostics() const {
   const QueryGuard guard(impl_->queries, impl_->changing, "diagnostics");
-  return impl_->filter("diagnostics()").diagnostics();
+  (void)impl_->filter("diagnostics()");  // throws for the baselines
+  return impl_->scene->diagnostics();
 }
 
 double Engine::time() const {

@@ -311,7 +311,7 @@ EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>
                 row->model = mr.name;
                 row->interacting = s.interacting;
               }
-              if (!scene) continue;
+              if (!scene || pred->fallback) continue;  // a fallback vehicle has no route hypotheses
               // Route KL against the hypotheses the vehicle actually drives through.
               const std::vector<Route>& hyps = scene->filter().routes(s.track->id);
               const auto future = std::span<const TrajectoryPoint>(truth[s.track_index]).subspan(
@@ -376,6 +376,14 @@ EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>
       frames_done += static_cast<std::size_t>(std::min(step_ms, t_last_ms - now_ms + 1) / file.frame_period_ms);
       if (options.progress) options.progress({std::min(frames_done, frames_total), frames_total, fi, files.size()});
     }
+    // Busy scenes: vehicles beyond the joint filter's capacity were predicted by lane-cv.
+    for (std::size_t m = 0; m < models.size(); ++m)
+      if (const auto* scene = dynamic_cast<const ScenePredictor*>(models[m].get()))
+        if (const std::size_t n = scene->diagnostics().fallback_total; n > 0)
+          report.warnings.push_back(file.path + ": " + report.models[m].name + ": " + std::to_string(n) +
+                                    " vehicles came while the joint filter held " +
+                                    std::to_string(ScenePredictor::jointCapacity()) +
+                                    " and were predicted by lane-cv until a slot freed (fallback; no route KL for them)");
     if (options.observer) options.observer->endFile(fi);
   }
   if (options.progress) options.progress({frames_total, frames_total, files.empty() ? 0 : files.size() - 1, files.size()});

@@ -55,6 +55,11 @@ struct Row {
   std::size_t line = 0;
 };
 
+bool sameValues(const Row& a, const Row& b) {
+  return a.track == b.track && a.frame == b.frame && a.timestamp_ms == b.timestamp_ms && a.type == b.type && a.x == b.x &&
+         a.y == b.y && a.vx == b.vx && a.vy == b.vy && a.psi == b.psi && a.length == b.length && a.width == b.width;
+}
+
 class RowParser {
  public:
   RowParser(const std::string& name, std::string_view header_line) : name_(name) {
@@ -236,13 +241,24 @@ TrackFile parseTrackCsv(std::istream& in, const std::string& name) {
     t.width_m = rs.front()->width;
     t.first_line = rs.front()->line;
     bool size_changed = false;
+    // An exact copy of an earlier row (a duplicated row) is dropped and counted; the same frame
+    // with other values is an error, as nothing says which row is right.
+    std::erase_if(rs, [&, kept = static_cast<const Row*>(nullptr)](const Row* r) mutable {
+      if (kept != nullptr && r->frame == kept->frame && sameValues(*r, *kept)) {
+        ++file.duplicate_rows;
+        if (file.first_duplicate_line == 0) file.first_duplicate_line = r->line;
+        return true;
+      }
+      kept = r;
+      return false;
+    });
     for (std::size_t i = 0; i < rs.size(); ++i) {
       const Row& r = *rs[i];
       if (i > 0) {
         const Row& prev = *rs[i - 1];
         if (r.frame == prev.frame)
           throw InputError(parser->where(r.line) + ": track " + r.track + " has frame " + std::to_string(r.frame) +
-                           " twice (also on line " + std::to_string(prev.line) + ")");
+                           " twice with different values (also on line " + std::to_string(prev.line) + ")");
         file.frame_gaps += static_cast<std::size_t>(r.frame - prev.frame - 1);
       }
       size_changed = size_changed || r.length != t.length_m || r.width != t.width_m;
@@ -253,6 +269,10 @@ TrackFile parseTrackCsv(std::istream& in, const std::string& name) {
                               " changes its length or width; the first row's size is used");
     file.vehicles.push_back(std::move(t));
   }
+  if (file.duplicate_rows > 0)
+    file.warnings.push_back(name + ": " + std::to_string(file.duplicate_rows) +
+                            " duplicate rows dropped (exact copies of an earlier row of the same track and frame; the first on line " +
+                            std::to_string(file.first_duplicate_line) + ")");
   if (file.frame_gaps > 0)
     file.warnings.push_back(name + ": " + std::to_string(file.frame_gaps) +
                             " frames missing inside vehicle tracks (no measurement then)");

@@ -89,7 +89,9 @@ std::string predictionToJson(const ScenePrediction& p, int indent) {
       if (!m.explanation.empty()) mode["explanation"] = explanationJson(m.explanation);
       modes.push_back(std::move(mode));
     }
-    j["agents"].push_back({{"id", a.id}, {"modes", modes}});
+    json agent = {{"id", a.id}, {"modes", modes}};
+    if (a.fallback) agent["fallback"] = "lane-cv";
+    j["agents"].push_back(std::move(agent));
   }
   j["combinations"] = json::array();
   for (const SceneMode& c : p.combinations) {

@@ -4,6 +4,7 @@
 #include "interplay/filter/scene_tables_build.hpp"
 #include "interplay/kernels/action_bounds.hpp"
 #include "interplay/kernels/rollout.hpp"
+#include "interplay/predict/baselines.hpp"
 #include "interplay/predict/mode_variants.hpp"
 
 #include <oneapi/tbb/parallel_for.h>
@@ -11,6 +12,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <unordered_map>
+#include <unordered_set>
 
 namespace interplay {
 
@@ -73,9 +77,182 @@ ScenePredictor::ScenePredictor(std::shared_ptr<const Map> map, FilterConfig conf
 
 std::string ScenePredictor::name() const { return filter_.config().action.interactions ? "interactive" : "map-based"; }
 
-void ScenePredictor::update(double t_s, std::span<const Measurement> measurements) { filter_.update(t_s, measurements); }
+std::size_t ScenePredictor::jointCapacity() { return kernels::kMaxAgents; }
+
+namespace {
+
+constexpr double kTimeoutSlack_s = 1e-9;  // the filter's and lane-cv's
+constexpr double kResumeMemory_s = 60.0;  // how long a timed-out id is remembered
+
+bool sameMeasurement(const Measurement& a, const Measurement& b) {
+  return a.id == b.id && a.x == b.x && a.y == b.y && a.theta == b.theta && a.v == b.v && a.length_m == b.length_m &&
+         a.width_m == b.width_m;
+}
+
+std::string seconds(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f", s);
+  return buf;
+}
+
+}  // namespace
+
+// Who goes into the joint filter: first come, first served. Agents keep their place; an agent
+// that appears while the filter is full waits in the lane-cv fallback and moves into the filter at
+// its first measurement after a slot freed, the earliest waiting first; agents new in the same
+// update come in the order of the measurements. The timeout rule is the filter's (and lane-cv's),
+// so the three agree on who is still there.
+void ScenePredictor::update(double t_s, std::span<const Measurement> raw) {
+  // Exact copies of a measurement (a duplicated row) are dropped and counted; two different
+  // measurements of one id stay an error (checkMeasurements), as nothing says which is right.
+  std::vector<Measurement> measurements;
+  measurements.reserve(raw.size());
+  std::unordered_map<AgentId, std::size_t> first;
+  std::vector<std::string> notes;
+  std::size_t duplicates = 0;
+  for (const Measurement& m : raw) {
+    const auto it = first.find(m.id);
+    if (it != first.end() && sameMeasurement(measurements[it->second], m)) {
+      ++duplicates;
+      notes.push_back("agent " + std::to_string(m.id) + " at t = " + seconds(t_s) +
+                      " s: duplicate measurement dropped (an exact copy of the first)");
+      continue;
+    }
+    first.emplace(m.id, measurements.size());
+    measurements.push_back(m);
+  }
+  checkMeasurements(measurements, t_s, "update: ");  // every one, before anything changes
+  const double timeout = filter_.config().agent_timeout_s;
+  std::vector<Tracked> next, lost = lost_;
+  next.reserve(tracked_.size() + measurements.size());
+  for (const Tracked& a : tracked_) {
+    if (!(t_s - a.last_s > timeout + kTimeoutSlack_s))
+      next.push_back(a);
+    else
+      lost.push_back(a);
+  }
+  std::erase_if(lost, [&](const Tracked& a) { return t_s - a.last_s > kResumeMemory_s; });
+  std::size_t joint = static_cast<std::size_t>(std::count_if(next.begin(), next.end(), [](const Tracked& a) { return a.joint; }));
+  std::unordered_set<AgentId> measured;
+  for (const Measurement& m : measurements) measured.insert(m.id);
+  std::vector<AgentId> promoted;
+  for (Tracked& a : next) {
+    if (!measured.contains(a.id)) continue;
+    a.last_s = t_s;
+    if (!a.joint && joint < jointCapacity()) {
+      a.joint = true;
+      ++joint;
+      promoted.push_back(a.id);
+    }
+  }
+  std::unordered_map<AgentId, bool> in_joint;
+  for (const Tracked& a : next) in_joint[a.id] = a.joint;
+  std::vector<AgentId> entered_fallback;
+  std::size_t resumed = 0;
+  for (const Measurement& m : measurements) {
+    if (in_joint.contains(m.id)) continue;
+    const bool j = joint < jointCapacity();
+    joint += j ? 1 : 0;
+    next.push_back({m.id, t_s, j});
+    in_joint[m.id] = j;
+    if (!j) entered_fallback.push_back(m.id);
+    const auto back = std::find_if(lost.begin(), lost.end(), [&](const Tracked& a) { return a.id == m.id; });
+    if (back != lost.end()) {
+      ++resumed;
+      notes.push_back("agent " + std::to_string(m.id) + ": track resumed after " + seconds(t_s - back->last_s) +
+                      " s without measurement (drawn anew from its measurement)");
+      lost.erase(back);
+    }
+  }
+  std::vector<Measurement> to_filter, to_fallback;
+  for (const Measurement& m : measurements) (in_joint[m.id] ? to_filter : to_fallback).push_back(m);
+
+  filter_.update(t_s, to_filter);  // throws for a time that does not fit: nothing changed then
+  const double dt = filter_.config().action.dt_s;
+  if (t_last_) {
+    const auto steps = static_cast<std::size_t>(std::llround((t_s - *t_last_) / dt));
+    if (steps > 1) {
+      steps_without_update_ += steps - 1;
+      notes.push_back("t = " + seconds(t_s) + " s: " + std::to_string(steps - 1) + " step(s) of " + seconds(dt) +
+                      " s without an update since t = " + seconds(*t_last_) + " s were predicted through");
+    }
+  }
+  t_last_ = t_s;
+  if (!fallback_ && !to_fallback.empty()) {
+    BaselineConfig b;
+    b.dt_s = dt;
+    b.agent_timeout_s = timeout;
+    LaneCvConfig lc;
+    lc.route_horizon_m = filter_.config().route_horizon_m;
+    fallback_ = makeLaneCv(map_, lc, b);
+  }
+  if (fallback_) {
+    for (AgentId id : promoted) {
+      fallback_->remove(id);
+      notes.push_back("agent " + std::to_string(id) + " moved from the lane-cv fallback into the joint filter (a slot freed)");
+    }
+    fallback_->update(t_s, to_fallback);
+  }
+  if (!entered_fallback.empty() && !warned_) {
+    warned_ = true;
+    notes.push_back("more than " + std::to_string(jointCapacity()) + " agents at once: agent " +
+                    std::to_string(entered_fallback.front()) +
+                    " and every later agent beyond the joint filter's capacity are predicted by lane-cv (fallback)");
+  }
+  fallback_total_ += entered_fallback.size();
+  fallback_promotions_ += promoted.size();
+  duplicates_dropped_ += duplicates;
+  tracks_resumed_ += resumed;
+  notes_ = std::move(notes);
+  tracked_ = std::move(next);
+  lost_ = std::move(lost);
+}
+
+void ScenePredictor::remove(AgentId id) {
+  const auto it = std::find_if(tracked_.begin(), tracked_.end(), [&](const Tracked& a) { return a.id == id; });
+  if (it == tracked_.end() || it->joint) {
+    filter_.remove(id);  // throws for an unknown id
+  } else {
+    fallback_->remove(id);
+  }
+  if (it != tracked_.end()) tracked_.erase(it);
+}
+
+bool ScenePredictor::isFallback(AgentId id) const {
+  return std::any_of(tracked_.begin(), tracked_.end(), [&](const Tracked& a) { return a.id == id && !a.joint; });
+}
+
+FilterDiagnostics ScenePredictor::diagnostics() const {
+  FilterDiagnostics d = filter_.diagnostics();
+  d.fallback_agents = static_cast<std::size_t>(std::count_if(tracked_.begin(), tracked_.end(), [](const Tracked& a) { return !a.joint; }));
+  d.fallback_total = fallback_total_;
+  d.fallback_promotions = fallback_promotions_;
+  d.steps_without_update = steps_without_update_;
+  d.tracks_resumed = tracks_resumed_;
+  d.duplicates_dropped = duplicates_dropped_;
+  d.notes.insert(d.notes.end(), notes_.begin(), notes_.end());
+  return d;
+}
 
 ScenePrediction ScenePredictor::predict(const PredictOptions& options) const {
+  if (options.ego && isFallback(*options.ego))
+    throw InputError("predict: ego agent " + std::to_string(*options.ego) +
+                     " is predicted by the lane-cv fallback (the joint filter was full when it appeared); it cannot "
+                     "condition the others' predictions");
+  ScenePrediction out = predictJoint(options);
+  if (fallback_ && std::any_of(tracked_.begin(), tracked_.end(), [](const Tracked& a) { return !a.joint; })) {
+    PredictOptions o;
+    o.horizon_s = out.horizon_s;
+    ScenePrediction extra = fallback_->predict(o);
+    for (AgentPrediction& a : extra.agents) {
+      a.fallback = true;
+      out.agents.push_back(std::move(a));
+    }
+  }
+  return out;
+}
+
+ScenePrediction ScenePredictor::predictJoint(const PredictOptions& options) const {
   const FilterConfig& cfg = filter_.config();
   const double dt = cfg.action.dt_s;
   const double t0 = filter_.time();

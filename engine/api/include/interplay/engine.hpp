@@ -86,14 +86,16 @@ class INTERPLAY_API Engine {
   /// One update with every measurement of time t_s. The first call initialises; later calls must
   /// be later by a whole multiple of dt_s (each dt_s is one filter step). Agents not measured for
   /// more than agent_timeout_s (config, default 1 s) are dropped. Throws InputError naming the
-  /// agent id and time for non-finite values, negative speed or size, duplicate ids, or a time
-  /// that does not increase; the Engine is unchanged then.
+  /// agent id and time for non-finite values, negative speed or size, two different measurements
+  /// of one id, or a time that does not increase; the Engine is unchanged then. An exact copy of a
+  /// measurement is dropped and counted (diagnostics().duplicates_dropped). Vehicles beyond the
+  /// joint filter's 64 at once are predicted by lane-cv (AgentPrediction::fallback).
   void update(double t_s, std::span<const Measurement> measurements);
   /// Drops a tracked agent at once. Throws InputError for an id that is not tracked.
   void remove(AgentId id);
 
-  /// Marginal intentions (route and maneuver probabilities, mean state) of every tracked agent,
-  /// in order of first appearance.
+  /// Marginal intentions (route and maneuver probabilities, mean state) of every agent in the
+  /// joint filter (not the lane-cv fallback agents), in order of first appearance.
   std::vector<AgentIntention> intentions() const;
   /// Joint P(R, M) over the combinations present, most probable first.
   std::vector<Combination> combinations() const;

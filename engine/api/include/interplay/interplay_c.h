@@ -82,6 +82,8 @@ typedef struct interplay_mode {
   double probability;
   size_t point_offset, point_count;
   int32_t left_map;
+  int32_t fallback; /* 1: the agent is beyond the joint filter's capacity (64 agents at once) and this
+                       mode is lane-cv's (constant speed along a route), not the scene model's */
 } interplay_mode;
 
 typedef struct interplay_point {
@@ -97,6 +99,11 @@ typedef struct interplay_diagnostics {
   double ess;
   size_t reinjected;
   double ms_hypotheses, ms_propagate, ms_weight, ms_resample, ms_total;
+  size_t fallback_agents; /* agents predicted by the lane-cv fallback (beyond the joint filter's 64) */
+  /* Recoveries, cumulative (docs/reliability.md): agents re-drawn from their measurement (e.g. after
+   * a jump), tracks back with the same id after a timeout, steps without an update, exact duplicate
+   * measurements dropped. */
+  size_t agent_reinitialisations, tracks_resumed, steps_without_update, duplicates_dropped;
 } interplay_diagnostics;
 
 /* "MAJOR.MINOR.PATCH"; never NULL. */

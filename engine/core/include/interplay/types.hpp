@@ -119,6 +119,15 @@ struct FilterDiagnostics {
   std::size_t agent_reinitialisations = 0;///< agents whose particles were re-drawn (cumulative)
   std::size_t weight_collapses = 0;       ///< steps whose total weight was zero (cumulative)
   std::size_t route_resets = 0;           ///< particles whose route had no successor (cumulative)
+  /// Agents predicted by the lane-cv fallback after this update: the joint filter holds at most
+  /// kMaxAgents (64) at once, later vehicles wait outside it (docs/reliability.md).
+  std::size_t fallback_agents = 0;
+  std::size_t fallback_total = 0;         ///< agents that were ever predicted by the fallback (cumulative)
+  std::size_t fallback_promotions = 0;    ///< fallback agents moved into the joint filter when a slot freed (cumulative)
+  // Recoveries from faults in the measurements (cumulative; docs/reliability.md):
+  std::size_t steps_without_update = 0;   ///< Delta T steps predicted through without an update (frames missing)
+  std::size_t tracks_resumed = 0;         ///< agents back with the same id after they had timed out (drawn anew)
+  std::size_t duplicates_dropped = 0;     ///< measurements dropped as exact copies of another in the same update
   double ms_hypotheses = 0.0, ms_propagate = 0.0, ms_weight = 0.0, ms_resample = 0.0, ms_total = 0.0;
   std::vector<std::string> notes;         ///< recoveries of this step, in words
 };
@@ -152,6 +161,10 @@ struct AgentMode {
 struct AgentPrediction {
   AgentId id = 0;
   std::vector<AgentMode> modes;
+  /// True when the agent is beyond the joint filter's capacity (more than 64 agents at once) and
+  /// its modes come from the lane-cv model (constant speed along each route) instead of the scene
+  /// model; it is then in no SceneMode and has no intentions.
+  bool fallback = false;
 };
 
 /// One joint combination (R, M) and every agent's trajectory in it.

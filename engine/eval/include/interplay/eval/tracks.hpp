@@ -50,6 +50,8 @@ struct TrackFile {
   std::int64_t first_frame = 0, last_frame = 0;  ///< over all rows (0 when there are none)
   std::size_t rows_out_of_order = 0;    ///< rows that came before an earlier frame of their track (sorted)
   std::size_t frame_gaps = 0;           ///< missing frames inside vehicle tracks
+  std::size_t duplicate_rows = 0;       ///< exact copies of an earlier row (same track, frame, values), dropped
+  std::size_t first_duplicate_line = 0; ///< line of the first one (0: none)
   std::vector<std::string> warnings;    ///< each names the file and, where it applies, the line
 };
 
@@ -61,7 +63,8 @@ struct TrackFile {
 /// 1; timestamps must equal frame_id * period + a constant offset.
 /// Throws InputError naming the file (and line and column) for: an empty file, a missing column,
 /// a wrong field count, a non-numeric or non-finite field, a non-positive vehicle length or width,
-/// a duplicate (track, frame), timestamps that do not match the frames, and a file with no rows.
+/// the same (track, frame) twice with different values (an exact copy of a row is dropped, counted
+/// in duplicate_rows and warned about), timestamps that do not match the frames, and a file with no rows.
 /// A track's size is its first row's (later changes are warned about).
 TrackFile readTrackCsv(const std::string& path);
 /// The same from a stream; `name` stands for the file in messages.
