@@ -83,6 +83,13 @@ target_link_libraries(interplay_tests_reliability_c_api PRIVATE interplay::inter
                                                                 nlohmann_json::nlohmann_json interplay_warnings)
 target_compile_definitions(interplay_tests_reliability_c_api PRIVATE INTERPLAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(interplay_tests_reliability_c_api DISCOVERY_TIMEOUT 60)
+# Long runs: every shared recording back to back and a synthetic scene with vehicles entering and
+# leaving, no NaN, flat RSS. ctest runs the short form (label soak, about 30 s); tools/soak.sh the
+# long one (whole files and one hour).
+add_executable(interplay_soak reliability/soak.cpp)
+target_link_libraries(interplay_soak PRIVATE interplay_api interplay_eval interplay_sim interplay_test_support interplay_warnings)
+add_test(NAME soak.short COMMAND interplay_soak --recording-seconds 20 --synthetic-seconds 300 --particles 200)
+set_tests_properties(soak.short PROPERTIES LABELS "soak" TIMEOUT 600)
 
 # The command-line program, end to end.
 add_test(NAME cli.map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_test.sh $<TARGET_FILE:interplay>)

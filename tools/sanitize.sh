@@ -5,7 +5,8 @@
 #                            Python module (an instrumented extension needs libasan preloaded into
 #                            the interpreter), the external consumer project (built without the
 #                            sanitizer, it cannot link the instrumented library), the browser test
-#                            (Chromium, not our code) and the plot scripts (Python only).
+#                            (Chromium, not our code), the plot scripts (Python only) and the
+#                            soak test (minutes under ASan; CI's time: the GCC run has it).
 #   tools/sanitize.sh tsan   ThreadSanitizer (build-tsan/): the threaded tests of the Engine
 #                            (EngineThreads.*: const queries from four threads on one Engine,
 #                            Engines in four threads, changes racing queries). Their Engines use
@@ -43,7 +44,7 @@ case "$kind" in
     export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}"
     export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
     ctest --test-dir build-asan --output-on-failure -j "$jobs" \
-      -E '^(python\.pytest|consumer\.find_package|view\.browser|plot\.reproduce)$' "$@"
+      -E '^(python\.pytest|consumer\.find_package|view\.browser|plot\.reproduce|soak\.short)$' "$@"
     ;;
   tsan)
     configure build-tsan "-fsanitize=thread -fno-omit-frame-pointer"
