@@ -100,7 +100,7 @@ check "eval breakdown refusal names the file" grep -q "rows.csv: exists" "$tmp/e
 check "eval --force replaces the breakdown" test "$(cut -d, -f2 "$tmp/rows.csv" | sort -u | tr '\n' ' ')" = "cv model "
 
 # eval end to end on the shared TestScenarioForScripts sample, in dataset mode (skipped without it).
-shared="${INTERPLAY_SHARED_DATA:-$(dirname "$0")/../../shared/data}/interaction"
+shared="${INTERPLAY_SHARED_DATA:-$(dirname "$0")/../../../shared/data}/interaction"
 if [ -d "$shared/tracks/TestScenarioForScripts" ]; then
   "$bin" eval --dataset "$shared" --scenario TestScenarioForScripts --json "$tmp/eval.json" \
       --predictions "$tmp/pred.csv" --particles 200 > "$tmp/eval.txt" 2> "$tmp/err.txt"
