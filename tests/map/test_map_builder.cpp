@@ -67,6 +67,22 @@ TEST(MapBuilder, BuildsCentrelinePolygonAndWidthFromBounds) {
   EXPECT_TRUE(map.diagnostics().warnings.empty());
 }
 
+// A bound of hundreds of kilometres is a coordinate error (fuzz_osm_map: one node 5 degrees off
+// made a 1110 km bound whose outline took minutes to check): the lane is skipped with an error
+// naming it; a 40 km lane still loads.
+TEST(MapBuilder, SkipsALaneWhoseBoundIsLongerThan50Km) {
+  MapBuilder b("test");
+  b.addLane(straightLane(1, {0, 0}, {10, 0}));
+  b.addLane(straightLane(2, {0, 100}, {60000, 100}));
+  b.addLane(straightLane(3, {0, 200}, {40000, 200}));
+  const Map map = b.build();
+  ASSERT_EQ(map.size(), 2u);
+  EXPECT_FALSE(map.find(2).has_value());
+  EXPECT_TRUE(map.find(3).has_value());
+  EXPECT_TRUE(hasMessage(map.diagnostics().errors, "test: lane 2: has a bound of 60 km, longer than 50 km"))
+      << (map.diagnostics().errors.empty() ? std::string("no error") : map.diagnostics().errors.front());
+}
+
 // The cross-section and the outline of a part of a lane, which the SVG drawing and the view page
 // draw conflict areas and stop lines with.
 TEST(Lane, CrossSectionAndOutlineOfAPart) {

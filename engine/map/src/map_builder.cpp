@@ -42,6 +42,9 @@ struct BuiltGeometry {
   std::vector<Vec2> polygon;
 };
 
+// The longest lane bound accepted (see buildGeometry).
+constexpr double kMaxBoundLength_m = 50'000.0;
+
 // Orients and resamples the bounds so that vertex i of left, right and centreline is one
 // cross-section. Repairs are reported through `warn`; returns nullopt (after `fail`) if unusable.
 template <class Warn, class Fail>
@@ -78,6 +81,15 @@ std::optional<BuiltGeometry> buildGeometry(const LaneSpec& spec, double step_m, 
     warn("has both bounds drawn against its direction of travel (left bound on the right); lanelet reversed");
   }
   const double longest = std::max(left.length(), right.length());
+  if (longest > kMaxBoundLength_m) {
+    // A lanelet of intersection maps is metres to a few hundred metres long; one of hundreds of
+    // kilometres is a coordinate error (found by fuzz_osm_map: a node 5 degrees off made a bound of
+    // 1110 km, resampled to millions of points), and its outline would take minutes to check.
+    fail("has a bound of " + std::to_string(static_cast<long long>(longest / 1000.0)) + " km, longer than " +
+         std::to_string(static_cast<long long>(kMaxBoundLength_m / 1000.0)) +
+         " km (a coordinate far off?); lane skipped");
+    return std::nullopt;
+  }
   const auto n = static_cast<std::size_t>(std::max(2.0, std::ceil(longest / step_m) + 1.0));
   const std::vector<Vec2> L = left.resample(n), R = right.resample(n);
   std::vector<Vec2> l2, r2, c2;
