@@ -156,6 +156,8 @@ py::dict diagnosticsDict(const FilterDiagnostics& g) {
   d["steps_without_update"] = g.steps_without_update;
   d["tracks_resumed"] = g.tracks_resumed;
   d["duplicates_dropped"] = g.duplicates_dropped;
+  d["resampling_blocks"] = g.resampling_blocks;
+  d["largest_block_agents"] = g.largest_block_agents;
   d["ms_hypotheses"] = g.ms_hypotheses;
   d["ms_propagate"] = g.ms_propagate;
   d["ms_weight"] = g.ms_weight;

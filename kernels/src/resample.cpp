@@ -234,27 +234,38 @@ void systematicResample(std::span<const double> normalized_log_w, double u0, std
   });
 }
 
-void gatherParticles(const ParticleStore& src, std::span<const std::uint32_t> ancestors, ParticleStore& dst) {
-  const std::size_t n = src.particles(), agents = src.agents();
-  if (&src == &dst) throw std::invalid_argument("gatherParticles: source and destination must differ");
-  if (dst.particles() != n || dst.agents() != agents)
-    throw std::invalid_argument("gatherParticles: destination shape differs from the source");
-  if (ancestors.size() != n)
-    throw std::invalid_argument("gatherParticles: " + std::to_string(ancestors.size()) + " ancestors for " +
-                                std::to_string(n) + " particles");
+namespace {
+
+void checkGatherShapes(const char* who, const ParticleStore& src, const ParticleStore& dst) {
+  if (&src == &dst) throw std::invalid_argument(std::string(who) + ": source and destination must differ");
+  if (dst.particles() != src.particles() || dst.agents() != src.agents())
+    throw std::invalid_argument(std::string(who) + ": destination shape differs from the source");
+}
+
+void checkAncestors(const char* who, std::span<const std::uint32_t> ancestors, std::size_t expected, std::size_t n) {
+  if (ancestors.size() != expected)
+    throw std::invalid_argument(std::string(who) + ": " + std::to_string(ancestors.size()) + " ancestors for " +
+                                std::to_string(expected) + " entries");
   // Checked up front (cheap next to the gather) so that a bad index is an error, not a wild read.
   for (const std::uint32_t a : ancestors)
-    if (a >= n) throw std::invalid_argument("gatherParticles: ancestor " + std::to_string(a) + " out of range");
-  if (n == 0) return;
+    if (a >= n) throw std::invalid_argument(std::string(who) + ": ancestor " + std::to_string(a) + " out of range");
+}
 
+/// The shared gather: dst(agent k, particle p) = src(agent k, particle ancestor(k, p)) for every
+/// field, log weights uniform. `ancestorOf(k)` gives agent k's row of N ancestors.
+template <class Row>
+void gatherRows(const ParticleStore& src, Row&& ancestorOf, ParticleStore& dst) {
+  const std::size_t n = src.particles(), agents = src.agents();
+  if (n == 0) return;
   const double uniform_log_w = -std::log(static_cast<double>(n));
   forEachBlock(blockCount(n), [&](std::size_t b) {
     const std::size_t begin = b * kBlock, end = std::min(n, begin + kBlock);
     // Field by field within an agent slot: each inner loop writes one contiguous run.
     for (std::size_t k = 0; k < agents; ++k) {
       const std::size_t base = k * n;
+      const std::uint32_t* anc = ancestorOf(k);
       const auto copy = [&](const auto& from, auto& to) {
-        for (std::size_t p = begin; p < end; ++p) to[base + p] = from[base + ancestors[p]];
+        for (std::size_t p = begin; p < end; ++p) to[base + p] = from[base + anc[p]];
       };
       copy(src.x, dst.x);
       copy(src.y, dst.y);
@@ -269,6 +280,21 @@ void gatherParticles(const ParticleStore& src, std::span<const std::uint32_t> an
     }
     for (std::size_t p = begin; p < end; ++p) dst.log_weight[p] = uniform_log_w;
   });
+}
+
+}  // namespace
+
+void gatherParticles(const ParticleStore& src, std::span<const std::uint32_t> ancestors, ParticleStore& dst) {
+  checkGatherShapes("gatherParticles", src, dst);
+  checkAncestors("gatherParticles", ancestors, src.particles(), src.particles());
+  gatherRows(src, [&](std::size_t) { return ancestors.data(); }, dst);
+}
+
+void gatherAgentParticles(const ParticleStore& src, std::span<const std::uint32_t> ancestors, ParticleStore& dst) {
+  checkGatherShapes("gatherAgentParticles", src, dst);
+  const std::size_t n = src.particles();
+  checkAncestors("gatherAgentParticles", ancestors, src.agents() * n, n);
+  gatherRows(src, [&](std::size_t k) { return ancestors.data() + k * n; }, dst);
 }
 
 }  // namespace interplay::kernels

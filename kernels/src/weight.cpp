@@ -67,29 +67,36 @@ double measurementLogLikelihood(double x, double y, double theta, double v, cons
   return logDensity(x, y, theta, v, z, makeDensity(sigma));
 }
 
-void addMeasurementLogLikelihood(ParticleStore& store, std::span<const AgentMeasurement> z,
-                                 const MeasurementSigma& sigma, double power) {
-  const std::size_t n = store.particles(), agents = store.agents();
-  if (z.size() != agents)
-    throw std::invalid_argument("addMeasurementLogLikelihood: " + std::to_string(z.size()) +
-                                " measurements for " + std::to_string(agents) + " agent slots");
-  if (!validSigma(sigma.x) || !validSigma(sigma.y) || !validSigma(sigma.theta) || !validSigma(sigma.v))
-    throw std::invalid_argument("addMeasurementLogLikelihood: measurement sigmas must be positive and finite");
-  if (!(power > 0.0 && power <= 1.0))
-    throw std::invalid_argument("addMeasurementLogLikelihood: power must be in (0, 1]");
-  const Density d = makeDensity(sigma);
+namespace {
 
+void checkInputs(const char* who, std::size_t measurements, std::size_t agents, const MeasurementSigma& sigma,
+                 double power) {
+  if (measurements != agents)
+    throw std::invalid_argument(std::string(who) + ": " + std::to_string(measurements) + " measurements for " +
+                                std::to_string(agents) + " agent slots");
+  if (!validSigma(sigma.x) || !validSigma(sigma.y) || !validSigma(sigma.theta) || !validSigma(sigma.v))
+    throw std::invalid_argument(std::string(who) + ": measurement sigmas must be positive and finite");
+  if (!(power > 0.0 && power <= 1.0)) throw std::invalid_argument(std::string(who) + ": power must be in (0, 1]");
+}
+
+/// The shared weighting: out[p] = store.log_weight[p] + power * (sum over the slots `slotAt(i)`,
+/// i < count, in that order, of the present agents' log-likelihoods), -inf instead of NaN.
+template <class SlotAt>
+void weightParticles(const ParticleStore& store, std::span<const AgentMeasurement> z, const Density& d, double power,
+                     std::size_t count, SlotAt&& slotAt, std::span<double> out) {
+  const std::size_t n = store.particles();
   const auto body = [&](std::size_t begin, std::size_t end) {
     for (std::size_t p = begin; p < end; ++p) {
       double sum = 0.0;
-      for (std::size_t k = 0; k < agents; ++k) {
+      for (std::size_t i = 0; i < count; ++i) {
+        const std::size_t k = slotAt(i);
         if (!z[k].present) continue;
-        const std::size_t i = store.at(k, p);
-        sum += logDensity(store.x[i], store.y[i], store.theta[i], store.v[i], z[k], d);
+        const std::size_t e = store.at(k, p);
+        sum += logDensity(store.x[e], store.y[e], store.theta[e], store.v[e], z[k], d);
       }
       const double lw = store.log_weight[p] + (power == 1.0 ? sum : power * sum);
       // -inf + (+inf) or a NaN weight coming in: the particle is impossible, never NaN.
-      store.log_weight[p] = std::isnan(lw) ? kNegInf : lw;
+      out[p] = std::isnan(lw) ? kNegInf : lw;
     }
   };
   if (n <= kSerialParticles) {
@@ -98,6 +105,27 @@ void addMeasurementLogLikelihood(ParticleStore& store, std::span<const AgentMeas
   }
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain),
                     [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
+}
+
+}  // namespace
+
+void addMeasurementLogLikelihood(ParticleStore& store, std::span<const AgentMeasurement> z,
+                                 const MeasurementSigma& sigma, double power) {
+  checkInputs("addMeasurementLogLikelihood", z.size(), store.agents(), sigma, power);
+  weightParticles(store, z, makeDensity(sigma), power, store.agents(), [](std::size_t i) { return i; },
+                  std::span<double>(store.log_weight));
+}
+
+void blockLogWeights(const ParticleStore& store, std::span<const AgentMeasurement> z, const MeasurementSigma& sigma,
+                     double power, std::span<const std::uint32_t> slots, std::span<double> out) {
+  checkInputs("blockLogWeights", z.size(), store.agents(), sigma, power);
+  if (out.size() != store.particles())
+    throw std::invalid_argument("blockLogWeights: " + std::to_string(out.size()) + " outputs for " +
+                                std::to_string(store.particles()) + " particles");
+  for (const std::uint32_t k : slots)
+    if (k >= store.agents())
+      throw std::invalid_argument("blockLogWeights: agent slot " + std::to_string(k) + " out of range");
+  weightParticles(store, z, makeDensity(sigma), power, slots.size(), [&](std::size_t i) { return slots[i]; }, out);
 }
 
 }  // namespace interplay::kernels

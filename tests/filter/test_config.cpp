@@ -48,6 +48,7 @@ void expectSame(const FilterConfig& a, const FilterConfig& b) {
   EXPECT_EQ(a.seed, b.seed);
   EXPECT_EQ(a.threads, b.threads);
   EXPECT_EQ(a.likelihood_power, b.likelihood_power);
+  EXPECT_EQ(a.blocked_resampling, b.blocked_resampling);
   EXPECT_EQ(a.standing_start_rate_per_s, b.standing_start_rate_per_s);
   EXPECT_EQ(a.mode_speed_spread_mps2, b.mode_speed_spread_mps2);
   const kernels::ActionParams &x = a.action, &y = b.action;
@@ -102,6 +103,7 @@ FilterConfig everythingChanged() {
   c.seed = std::numeric_limits<std::uint64_t>::max();
   c.threads = 7;
   c.likelihood_power = 0.125;
+  c.blocked_resampling = true;
   c.standing_start_rate_per_s = 0.3;
   c.mode_speed_spread_mps2 = 0.45;
   kernels::ActionParams& a = c.action;
@@ -294,7 +296,7 @@ TEST(Config, RoundTripOfAModifiedConfiguration) {
 
 TEST(Config, ToJsonWritesEveryKey) {
   const nlohmann::json j = nlohmann::json::parse(toJson(FilterConfig{}));
-  EXPECT_EQ(j.size(), 1u + 14u + 1u + 3u);  // preset, 14 scalars, action, 3 sigma groups
+  EXPECT_EQ(j.size(), 1u + 15u + 1u + 3u);  // preset, 15 scalars, action, 3 sigma groups
   EXPECT_EQ(j.at("action").size(), 26u);
   for (const char* group : {"process_noise", "measurement_noise", "initial_noise"}) {
     EXPECT_EQ(j.at(group).size(), 4u) << group;

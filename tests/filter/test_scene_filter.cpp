@@ -8,7 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <numbers>
 
@@ -398,4 +400,132 @@ TEST(SceneFilter, UpdatesWithoutMeasurementsBeforeTheFirstAgentAreFine) {
   for (const RouteBelief& r : it[0].routes) sum += r.probability;
   EXPECT_NEAR(sum, 1.0, 1e-9);
   EXPECT_EQ(f.particles().particles(), 200u);
+}
+
+namespace {
+
+// Eight vehicles, two on each approach of the 4-way intersection, all heading for the junction
+// (s = 20 and 50 m at 6 m/s; the box starts near s = 97 m). The right turn from the south and the
+// left turn from the north both merge into lane 22, first come, first served: those agents
+// negotiate with each other.
+std::vector<ScriptedAgent> eightApproaches(const Map& map) {
+  std::vector<ScriptedAgent> out;
+  const std::vector<std::vector<LaneId>> routes{{11, 112, 22}, {21, 124, 42}, {31, 132, 22}, {41, 142, 22}};
+  AgentId id = 1;
+  for (const auto& r : routes)
+    for (const double s0 : {20.0, 50.0}) out.push_back({id++, routeOf(map, r), [=](double t) { return s0 + 6.0 * t; }});
+  return out;
+}
+
+}  // namespace
+
+TEST(SceneFilter, BlockedResamplingKeepsEveryAgentsSampleSizeWhereJointWeightsCollapse) {
+  // Without interactions every agent is its own block: each is resampled by its own likelihood, so
+  // the smallest block ESS stays near a single agent's, while the product of eight likelihoods
+  // leaves the whole-scene particles with a handful of effective samples.
+  const auto map = intersection();
+  FilterConfig joint = preset("map-based");
+  joint.measurement_noise = precise().measurement_noise;
+  FilterConfig blocked = joint;
+  blocked.blocked_resampling = true;
+  SceneFilter a(map, joint), b(map, blocked);
+  const auto script = eightApproaches(*map);
+  double ess_joint = 0.0, ess_blocked = 0.0;
+  int steps = 0;
+  for (int k = 0; 0.2 * k <= 4.0 + 1e-9; ++k) {
+    const auto ms = test::measure(script, 0.2 * k);
+    a.update(0.2 * k, ms);
+    b.update(0.2 * k, ms);
+    if (k < 5) continue;
+    ess_joint += a.diagnostics().ess;
+    ess_blocked += b.diagnostics().ess;
+    ++steps;
+    EXPECT_EQ(a.diagnostics().resampling_blocks, 1u);
+    EXPECT_EQ(a.diagnostics().largest_block_agents, 8u);
+    EXPECT_EQ(b.diagnostics().resampling_blocks, 8u);
+    EXPECT_EQ(b.diagnostics().largest_block_agents, 1u);
+  }
+  ess_joint /= steps;
+  ess_blocked /= steps;
+  std::printf("mean ESS over steps 5-20: joint %.1f, blocked (smallest block) %.1f of %zu\n", ess_joint, ess_blocked,
+              blocked.particles);
+  EXPECT_GT(ess_blocked, 4.0 * ess_joint) << "mean ESS blocked (smallest block) " << ess_blocked << ", joint " << ess_joint;
+  EXPECT_GT(ess_blocked, 0.1 * static_cast<double>(blocked.particles));
+  // Every agent's route belief is a distribution, and the agents on the straight approach lanes
+  // keep more than one hypothesis in both filters (no collapse to a single route).
+  for (const SceneFilter* f : {&a, &b})
+    for (const AgentIntention& it : f->intentions()) {
+      double sum = 0.0;
+      for (const RouteBelief& r : it.routes) sum += r.probability;
+      EXPECT_NEAR(sum, 1.0, 1e-9) << it.id;
+    }
+}
+
+TEST(SceneFilter, BlockedResamplingKeepsPassingOrdersConsistentAndIsBitIdenticalForOneAndTwoThreads) {
+  // Two roads crossing at an all-way stop (first come, first served: the agents of both roads
+  // negotiate with each other), two vehicles on each, and one already past the crossing.
+  const auto map = std::make_shared<const Map>(parseJsonMap(R"({"format": "interplay-map", "version": 1, "lanes": [
+      {"id": 1, "successors": [2], "centerline": [[-80, 0], [-5, 0]], "width_m": 3.5},
+      {"id": 2, "successors": [3], "centerline": [[-5, 0], [5, 0]], "width_m": 3.5},
+      {"id": 3, "centerline": [[5, 0], [120, 0]], "width_m": 3.5},
+      {"id": 4, "successors": [5], "centerline": [[0, -80], [0, -5]], "width_m": 3.5},
+      {"id": 5, "successors": [6], "centerline": [[0, -5], [0, 5]], "width_m": 3.5},
+      {"id": 6, "centerline": [[0, 5], [0, 120]], "width_m": 3.5}],
+    "rules": [{"id": 900, "type": "all_way_stop", "lanes": [1, 4]}]})",
+                                                            "all_way_stop_test"));
+  std::vector<ScriptedAgent> script;
+  AgentId next = 1;
+  for (const double s0 : {5.0, 30.0}) {
+    script.push_back({next++, routeOf(*map, {1, 2, 3}), [=](double t) { return s0 + 5.0 * t; }});
+    script.push_back({next++, routeOf(*map, {4, 5, 6}), [=](double t) { return s0 + 5.0 * t; }});
+  }
+  script.push_back({next++, routeOf(*map, {1, 2, 3}), [](double t) { return 110.0 + 5.0 * t; }});
+  FilterConfig one = precise(), two = precise();
+  one.blocked_resampling = two.blocked_resampling = true;
+  one.threads = 1;
+  two.threads = 2;
+  SceneFilter a(map, one), b(map, two);
+  std::size_t mutual_pairs = 0, max_blocks = 0;
+  for (int k = 0; 0.2 * k <= 6.0 + 1e-9; ++k) {
+    const auto ms = test::measure(script, 0.2 * k);
+    a.update(0.2 * k, ms);
+    b.update(0.2 * k, ms);
+    max_blocks = std::max(max_blocks, a.diagnostics().resampling_blocks);
+    // Agents that hold orders about each other are in one block: in every particle their orders
+    // are opposite (one passes first).
+    const auto it = a.intentions();
+    const auto& p = a.particles();
+    const auto slotOf = [&](AgentId id) { return static_cast<std::size_t>(id - 1); };  // first come, first slot
+    for (const AgentIntention& x : it)
+      for (const AgentIntention& y : it) {
+        if (x.id >= y.id) continue;
+        bool x_about_y = false, y_about_x = false;
+        for (const ManeuverBelief& m : x.maneuvers)
+          for (const PassingOrder& o : m.orders) x_about_y = x_about_y || o.other == y.id;
+        for (const ManeuverBelief& m : y.maneuvers)
+          for (const PassingOrder& o : m.orders) y_about_x = y_about_x || o.other == x.id;
+        if (!x_about_y || !y_about_x) continue;
+        ++mutual_pairs;
+        const std::size_t sx = slotOf(x.id), sy = slotOf(y.id);
+        std::size_t contradictions = 0;
+        for (std::size_t n = 0; n < p.particles(); ++n) {
+          const bool xb = (p.maneuver[p.at(sx, n)] >> sy) & 1u, yb = (p.maneuver[p.at(sy, n)] >> sx) & 1u;
+          contradictions += xb == yb ? 1 : 0;
+        }
+        EXPECT_EQ(contradictions, 0u) << "agents " << x.id << " and " << y.id << " at t = " << 0.2 * k;
+      }
+  }
+  EXPECT_GT(mutual_pairs, 0u) << "the scene must have agents that negotiate with each other";
+  EXPECT_GT(max_blocks, 1u) << "and agents resampled apart";
+  const auto& pa = a.particles();
+  const auto& pb = b.particles();
+  EXPECT_EQ(0, std::memcmp(pa.x.data(), pb.x.data(), pa.x.size() * sizeof(double)));
+  EXPECT_EQ(0, std::memcmp(pa.v.data(), pb.v.data(), pa.v.size() * sizeof(double)));
+  EXPECT_EQ(pa.route, pb.route);
+  EXPECT_EQ(pa.maneuver, pb.maneuver);
+  EXPECT_EQ(a.diagnostics().ess, b.diagnostics().ess);
+  const auto ia = a.intentions(), ib = b.intentions();
+  for (std::size_t q = 0; q < ia.size(); ++q)
+    for (std::size_t k = 0; k < ia[q].routes.size(); ++k)
+      EXPECT_EQ(ia[q].routes[k].probability, ib[q].routes[k].probability);
 }

@@ -514,3 +514,44 @@ TEST(Resample, GatherBitIdenticalForOneAndTwoThreads) {
         << n;
   }
 }
+
+TEST(Resample, AgentGatherWithOneRowForEveryAgentIsTheWholeSceneGather) {
+  const ParticleStore src = distinctStore(3, 700);  // three blocks
+  ParticleStore whole(3, 700), per_agent(3, 700);
+  std::vector<std::uint32_t> anc(700), rows;
+  for (std::size_t p = 0; p < anc.size(); ++p) anc[p] = static_cast<std::uint32_t>((p * 53 + 7) % 700);
+  for (int k = 0; k < 3; ++k) rows.insert(rows.end(), anc.begin(), anc.end());
+  gatherParticles(src, anc, whole);
+  gatherAgentParticles(src, rows, per_agent);
+  EXPECT_EQ(whole.x, per_agent.x);
+  EXPECT_EQ(whole.route_s, per_agent.route_s);
+  EXPECT_EQ(whole.route, per_agent.route);
+  EXPECT_EQ(whole.maneuver, per_agent.maneuver);
+  EXPECT_EQ(whole.influence, per_agent.influence);
+  EXPECT_EQ(whole.log_weight, per_agent.log_weight);
+}
+
+TEST(Resample, AgentGatherTakesEveryAgentFromItsOwnRow) {
+  constexpr std::size_t kAgents = 3, kN = 300;
+  const ParticleStore src = distinctStore(kAgents, kN);
+  ParticleStore dst(kAgents, kN);
+  std::vector<std::uint32_t> rows(kAgents * kN);
+  RandomStream s(kSeed, RandomPurpose::Resample, 10, 0, 0);
+  for (auto& a : rows) a = s.below(kN);
+  gatherAgentParticles(src, rows, dst);
+  for (std::size_t k = 0; k < kAgents; ++k)
+    for (std::size_t p = 0; p < kN; ++p) {
+      const std::size_t i = dst.at(k, p), j = src.at(k, rows[k * kN + p]);
+      ASSERT_EQ(dst.x[i], src.x[j]);
+      ASSERT_EQ(dst.v[i], src.v[j]);
+      ASSERT_EQ(dst.yaw_rate[i], src.yaw_rate[j]);
+      ASSERT_EQ(dst.maneuver[i], (ManeuverBits{k + 1} << 40) | rows[k * kN + p]);
+    }
+  for (std::size_t p = 0; p < kN; ++p) EXPECT_EQ(dst.log_weight[p], -std::log(300.0));
+  ParticleStore wrong(2, kN);
+  EXPECT_THROW(gatherAgentParticles(src, rows, wrong), std::invalid_argument);
+  EXPECT_THROW(gatherAgentParticles(src, std::vector<std::uint32_t>(kN, 0), dst), std::invalid_argument);
+  rows[2 * kN + 5] = kN;
+  EXPECT_THROW(gatherAgentParticles(src, rows, dst), std::invalid_argument);
+  EXPECT_THROW(gatherAgentParticles(src, rows, const_cast<ParticleStore&>(src)), std::invalid_argument);
+}

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -190,4 +191,39 @@ TEST(Weight, TemperedLikelihoodAddsThePowerTimesTheLogLikelihood) {
   normalizeLogWeights(wt);
   EXPECT_GT(effectiveSampleSize(wt), effectiveSampleSize(wf));
   for (double bad : {0.0, -0.5, 1.5, std::nan("")}) EXPECT_THROW(addMeasurementLogLikelihood(full, z, sigma, bad), std::invalid_argument);
+}
+
+TEST(Weight, BlockWeightsOfEverySlotEqualTheWholeSceneKernel) {
+  // 2000 particles (parallel path) and 300 (serial): with every slot in order, the block kernel
+  // is the whole-scene kernel to the bit, for the full and a tempered likelihood.
+  for (const std::size_t n : {std::size_t{300}, std::size_t{2000}})
+    for (const double power : {1.0, 0.3}) {
+      ParticleStore s = randomStore(3, n, 11);
+      std::vector<double> out(n);
+      const std::vector<std::uint32_t> all{0, 1, 2};
+      blockLogWeights(s, threeMeasurements(), MeasurementSigma{2.0, 3.0, 0.5, 1.5}, power, all, out);
+      addMeasurementLogLikelihood(s, threeMeasurements(), MeasurementSigma{2.0, 3.0, 0.5, 1.5}, power);
+      EXPECT_TRUE(sameBits(out, s.log_weight)) << n << " " << power;
+    }
+}
+
+TEST(Weight, BlockWeightsSumOnlyTheBlocksPresentAgentsAndLeaveTheStoreAlone) {
+  const ParticleStore s = randomStore(3, 700, 12);
+  const ParticleStore before = s;
+  const auto z = threeMeasurements();  // slot 1 absent
+  const MeasurementSigma sigma{2.0, 3.0, 0.5, 1.5};
+  std::vector<double> out(700);
+  blockLogWeights(s, z, sigma, 0.5, std::vector<std::uint32_t>{2, 1}, out);
+  for (std::size_t p = 0; p < 700; ++p) {
+    const std::size_t i = s.at(2, p);
+    const double expected =
+        s.log_weight[p] + 0.5 * measurementLogLikelihood(s.x[i], s.y[i], s.theta[i], s.v[i], z[2], sigma);
+    ASSERT_EQ(out[p], expected) << p;
+  }
+  EXPECT_TRUE(std::equal(before.log_weight.begin(), before.log_weight.end(), s.log_weight.begin()));
+  EXPECT_EQ(before.x, s.x);
+  EXPECT_THROW(blockLogWeights(s, z, sigma, 1.0, std::vector<std::uint32_t>{3}, out), std::invalid_argument);
+  std::vector<double> short_out(699);
+  EXPECT_THROW(blockLogWeights(s, z, sigma, 1.0, std::vector<std::uint32_t>{0}, short_out), std::invalid_argument);
+  EXPECT_THROW(blockLogWeights(s, z, sigma, 0.0, std::vector<std::uint32_t>{0}, out), std::invalid_argument);
 }

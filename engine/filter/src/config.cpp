@@ -38,6 +38,7 @@ void forEachTopLevelScalar(Target& c, Visit&& visit) {
   visit("maneuvers", c.maneuvers);
   visit("rollout_from_measurement", c.rollout_from_measurement);
   visit("likelihood_power", c.likelihood_power);
+  visit("blocked_resampling", c.blocked_resampling);
   visit("standing_start_rate_per_s", c.standing_start_rate_per_s);
   visit("mode_speed_spread_mps2", c.mode_speed_spread_mps2);
   visit("lane_match_heading_rad", c.lane_match_heading_rad);

@@ -172,14 +172,26 @@ void SceneFilter::Impl::step_(double t_s, std::span<const Measurement> ms, std::
     return;
   }
 
-  // Weighting.
-  t0 = Clock::now();
+  // Weighting and resampling, then re-injection of particles drawn from the current measurements.
   std::vector<kernels::AgentMeasurement> z(slot_used.size());
   for (const AgentTrack& a : agents)
     if (a.last_seen_s == t_s) z[a.slot] = {a.z.x, a.z.y, a.z.theta, a.z.v, true};
   reinitialiseLostAgents(z);
   const kernels::MeasurementSigma sigma{cfg.measurement_noise.x_m, cfg.measurement_noise.y_m,
                                         cfg.measurement_noise.theta_rad, cfg.measurement_noise.v_mps};
+  if (cfg.blocked_resampling) weightAndResampleBlocked(t_s, z, sigma);
+  else weightAndResampleJoint(t_s, z, sigma);
+  t0 = Clock::now();
+  reinject(t_s);
+  switchRoutes(t_s);
+  diag.ms_resample += msSince(t0);
+}
+
+// The paper's SIR step: every particle weighted by the product of all agents' likelihoods, the
+// intentions read from the weighted particles, then systematic resampling of whole scenes.
+void SceneFilter::Impl::weightAndResampleJoint(double t_s, const std::vector<kernels::AgentMeasurement>& z,
+                                               const kernels::MeasurementSigma& sigma) {
+  auto t0 = Clock::now();
   kernels::addMeasurementLogLikelihood(store, z, sigma, cfg.likelihood_power);
   double total = kernels::normalizeLogWeights(store.log_weight);
   if (!std::isfinite(total)) {
@@ -192,10 +204,11 @@ void SceneFilter::Impl::step_(double t_s, std::span<const Measurement> ms, std::
     total = kernels::normalizeLogWeights(store.log_weight);
   }
   diag.ess = kernels::effectiveSampleSize(store.log_weight);
+  diag.resampling_blocks = 1;
+  diag.largest_block_agents = agents.size();
   diag.ms_weight = msSince(t0);
   computeIntentions();
 
-  // Resampling, then re-injection of particles drawn from the current measurements.
   t0 = Clock::now();
   ancestors.resize(N());
   RandomStream rs(cfg.seed, RandomPurpose::Resample, step, 0, 0);
@@ -203,9 +216,104 @@ void SceneFilter::Impl::step_(double t_s, std::span<const Measurement> ms, std::
   kernels::gatherParticles(store, ancestors, scratch);
   std::swap(store, scratch);
   joint_source = &scratch;  // the weighted particles the combinations are read from
-  reinject(t_s);
-  switchRoutes(t_s);
   diag.ms_resample = msSince(t0);
+}
+
+// The blocks of blocked resampling: the connected components of the mutual maneuver relevance (two
+// agents that each negotiate a passing order with the other hold bits that must stay consistent,
+// so they are resampled together, and transitively), each in slot order, the blocks ordered by
+// their first slot. Where only one of two agents negotiates (the other has right of way), only
+// it holds a bit: the two may be resampled apart.
+std::vector<std::vector<std::uint32_t>> SceneFilter::Impl::resamplingBlocks() const {
+  const std::size_t K = slot_used.size();
+  std::vector<std::uint32_t> parent(K);
+  for (std::size_t k = 0; k < K; ++k) parent[k] = static_cast<std::uint32_t>(k);
+  const auto root = [&](std::uint32_t k) {
+    while (parent[k] != k) k = parent[k] = parent[parent[k]];
+    return k;
+  };
+  for (const AgentTrack& a : agents)
+    for (const AgentTrack& b : agents)
+      if (((a.relevant_any >> b.slot) & 1u) && ((b.relevant_any >> a.slot) & 1u)) {
+        const std::uint32_t ra = root(static_cast<std::uint32_t>(a.slot)), rb = root(static_cast<std::uint32_t>(b.slot));
+        parent[std::max(ra, rb)] = std::min(ra, rb);  // the smaller slot is the root: order is by first slot
+      }
+  std::vector<std::uint8_t> tracked(K, 0);
+  for (const AgentTrack& a : agents) tracked[a.slot] = 1;
+  std::vector<std::vector<std::uint32_t>> blocks;
+  std::vector<std::size_t> block_of(K, SIZE_MAX);
+  for (std::uint32_t k = 0; k < K; ++k) {
+    if (!tracked[k]) continue;
+    const std::uint32_t r = root(k);
+    if (block_of[r] == SIZE_MAX) {
+      block_of[r] = blocks.size();
+      blocks.emplace_back();
+    }
+    blocks[block_of[r]].push_back(k);
+  }
+  return blocks;
+}
+
+// Blocked resampling: each block of agents is weighted by its own agents' likelihoods and resampled
+// on its own (its own systematic draw), so that its agents' ESS does not fall with the number of
+// other agents in the scene. The intentions are then read from the resampled, equally weighted
+// particles (the blocks' weights differ, so no single weight per particle exists).
+void SceneFilter::Impl::weightAndResampleBlocked(double t_s, const std::vector<kernels::AgentMeasurement>& z,
+                                                 const kernels::MeasurementSigma& sigma) {
+  auto t0 = Clock::now();
+  const std::size_t n = N(), K = store.agents();
+  agent_ancestors.resize(K * n);
+  for (std::size_t k = 0; k < K; ++k)
+    for (std::size_t p = 0; p < n; ++p) agent_ancestors[k * n + p] = static_cast<std::uint32_t>(p);
+  block_log_w.resize(n);
+  const std::vector<std::vector<std::uint32_t>> blocks = resamplingBlocks();
+  diag.resampling_blocks = 0;
+  diag.largest_block_agents = 0;
+  diag.ess = static_cast<double>(n);
+  double ms_resample = 0.0;
+  for (const std::vector<std::uint32_t>& block : blocks) {
+    bool measured = false;
+    for (const std::uint32_t k : block) measured = measured || z[k].present;
+    if (!measured) continue;  // nothing to weight by: the block's particles stay as they are
+    ++diag.resampling_blocks;
+    diag.largest_block_agents = std::max(diag.largest_block_agents, block.size());
+    kernels::blockLogWeights(store, z, sigma, cfg.likelihood_power, block, block_log_w);
+    if (!std::isfinite(kernels::normalizeLogWeights(block_log_w))) {
+      ++diag.weight_collapses;
+      std::string who;
+      for (AgentTrack& a : agents)
+        if (std::find(block.begin(), block.end(), a.slot) != block.end() && a.last_seen_s == t_s) {
+          initialiseAgent(a, RandomPurpose::Reinject);
+          who += (who.empty() ? "" : ", ") + idText(a.id);
+        }
+      diag.notes.push_back("total weight of the block of " + who + " was zero at t = " + std::to_string(t_s) +
+                           " s; its measured agents re-initialised from their measurements");
+      std::fill(block_log_w.begin(), block_log_w.end(), 0.0);
+      kernels::normalizeLogWeights(block_log_w);
+    }
+    diag.ess = std::min(diag.ess, kernels::effectiveSampleSize(block_log_w));
+    const auto t1 = Clock::now();
+    // The block's own draw: the agent key of the first slot, offset so that it never meets the
+    // joint resampling's stream (agent 0) or the particle-count change's (0xfffffffe).
+    RandomStream rs(cfg.seed, RandomPurpose::Resample, step, 0x40000000u + block.front(), 0);
+    kernels::systematicResample(block_log_w, 1.0 - rs.uniform(),
+                                std::span<std::uint32_t>(agent_ancestors.data() + std::size_t{block.front()} * n, n));
+    for (std::size_t i = 1; i < block.size(); ++i)
+      std::copy_n(agent_ancestors.begin() + static_cast<std::ptrdiff_t>(std::size_t{block.front()} * n), n,
+                  agent_ancestors.begin() + static_cast<std::ptrdiff_t>(std::size_t{block[i]} * n));
+    ms_resample += msSince(t1);
+  }
+  const auto t2 = Clock::now();
+  kernels::gatherAgentParticles(store, agent_ancestors, scratch);
+  std::swap(store, scratch);
+  ms_resample += msSince(t2);
+  diag.ms_weight = msSince(t0) - ms_resample;
+  computeIntentions();
+  // The combinations are read from a copy: re-injection and route switching change the store next.
+  const auto t3 = Clock::now();
+  scratch = store;
+  joint_source = &scratch;
+  diag.ms_resample = ms_resample + msSince(t3);
 }
 
 // Systematic resampling of the current particles to a new count; the agent 0xfffffffe stream of

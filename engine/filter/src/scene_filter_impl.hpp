@@ -88,6 +88,9 @@ struct SceneFilter::Impl {
   // moments of a combination are summed from there when it is built.
   const ParticleStore* joint_source = nullptr;
   std::vector<double> cos_theta, sin_theta;  // per store entry, computed once per computeIntentions
+  // Blocked resampling: per agent slot its row of ancestors (K * N), and one block's log weights.
+  std::vector<std::uint32_t> agent_ancestors;
+  std::vector<double> block_log_w;
 
   Impl(std::shared_ptr<const Map> m, FilterConfig c)
       : map(std::move(m)), cfg(std::move(c)),
@@ -108,6 +111,12 @@ struct SceneFilter::Impl {
   void update(double t_s, std::span<const Measurement> ms);
   void step_(double t_s, std::span<const Measurement> ms, std::size_t steps);
   void setParticleCount(std::size_t n);
+  // Weighting and resampling: of whole-scene particles (the paper), or per block of agents.
+  void weightAndResampleJoint(double t_s, const std::vector<kernels::AgentMeasurement>& z,
+                              const kernels::MeasurementSigma& sigma);
+  void weightAndResampleBlocked(double t_s, const std::vector<kernels::AgentMeasurement>& z,
+                                const kernels::MeasurementSigma& sigma);
+  std::vector<std::vector<std::uint32_t>> resamplingBlocks() const;
 
   // route_hypotheses.cpp: route hypotheses (search, continuation s_r, rejuvenation) and the tables.
   LaneMatchOptions matchOptions() const;

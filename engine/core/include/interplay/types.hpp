@@ -128,6 +128,10 @@ struct FilterDiagnostics {
   std::size_t steps_without_update = 0;   ///< Delta T steps predicted through without an update (frames missing)
   std::size_t tracks_resumed = 0;         ///< agents back with the same id after they had timed out (drawn anew)
   std::size_t duplicates_dropped = 0;     ///< measurements dropped as exact copies of another in the same update
+  /// Blocked resampling (FilterConfig::blocked_resampling): blocks resampled this step and agents in
+  /// the largest; ess is then the smallest block's. 1 and all agents for joint resampling.
+  std::size_t resampling_blocks = 0;
+  std::size_t largest_block_agents = 0;
   double ms_hypotheses = 0.0, ms_propagate = 0.0, ms_weight = 0.0, ms_resample = 0.0, ms_total = 0.0;
   std::vector<std::string> notes;         ///< recoveries of this step, in words
 };

@@ -46,4 +46,10 @@ void inverseCdf(std::span<const double> cdf, std::span<const double> positions, 
 /// must be N with every index < N (otherwise std::invalid_argument).
 void gatherParticles(const ParticleStore& src, std::span<const std::uint32_t> ancestors, ParticleStore& dst);
 
+/// The gather of blocked resampling: every agent slot k has its own ancestors,
+/// dst(k, p) = src(k, ancestors[k * N + p]) for every field; log weights set to -log(N). With the
+/// same row for every agent it is gatherParticles. Throws std::invalid_argument like
+/// gatherParticles (ancestors.size() must be K * N).
+void gatherAgentParticles(const ParticleStore& src, std::span<const std::uint32_t> ancestors, ParticleStore& dst);
+
 }  // namespace interplay::kernels

@@ -3,6 +3,7 @@
 
 #include "interplay/kernels/particle_store.hpp"
 
+#include <cstdint>
 #include <span>
 
 namespace interplay::kernels {
@@ -32,5 +33,13 @@ double measurementLogLikelihood(double x, double y, double theta, double v, cons
 /// model makes the full likelihood of a whole scene too sharp for the particle set (1: the paper).
 void addMeasurementLogLikelihood(ParticleStore& store, std::span<const AgentMeasurement> z,
                                  const MeasurementSigma& sigma, double power = 1.0);
+
+/// The weights of one block of blocked resampling: out[p] = store.log_weight[p] + power * (sum of
+/// the log-likelihoods of the present measurements of the agents in `slots`, in the order given).
+/// The store is not changed. With every slot in order it is what addMeasurementLogLikelihood adds.
+/// Throws std::invalid_argument like addMeasurementLogLikelihood, and when out.size() != N or a
+/// slot is out of range.
+void blockLogWeights(const ParticleStore& store, std::span<const AgentMeasurement> z, const MeasurementSigma& sigma,
+                     double power, std::span<const std::uint32_t> slots, std::span<double> out);
 
 }  // namespace interplay::kernels

@@ -45,6 +45,14 @@ struct FilterConfig {
   /// scene is far too sharp for N particles: the weights collapse and the route posterior drifts to
   /// 0 or 1 (docs/model.md).
   double likelihood_power = 1.0;
+  /// Resampling: false (the paper) resamples whole-scene particles by the product of every agent's
+  /// likelihood; true resamples each block of agents that negotiate passing orders with each other
+  /// (connected through the maneuver relevance) by its own agents' likelihood only. With K agents
+  /// the joint weights degenerate (ESS of a few at K >= 9 on a roundabout, docs/model.md) and each
+  /// agent's posterior is then decided by the others' measurements; blocks keep every agent's
+  /// ESS that of a small scene. Passing orders stay consistent within a block; agents in different
+  /// blocks are independent in the particle set (a block particle filter).
+  bool blocked_resampling = false;
   /// Predictions: a standing agent (v < 0.5 m/s at t0) starts moving at this rate (1/s, exponential
   /// waiting time, fitted from recordings); each of its modes is split into "waits" (stays for the
   /// whole horizon, P = exp(-rate T)) and the model's rollout. 0 = no split (the paper).
