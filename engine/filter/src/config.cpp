@@ -442,13 +442,15 @@ FilterConfig preset(std::string_view name) {
   if (name == "fitted") {
     // Fitted by `interplay fit` to the shared INTERACTION training recordings (EP0 000, 005, 006,
     // 007 and FT 001, 005-014; EP0 001 and FT 000 kept out for validation), starting from
-    // `interaction`: docs/fit.md has the command, docs/fitted_config.json the output, which a test
-    // checks equals this preset. The default of `interplay eval`.
+    // `interaction` with blocked resampling (docs/fit_start.json): docs/fit.md has the command,
+    // docs/fitted_config.json the output, which a test checks equals this preset. The default of
+    // `interplay eval`.
     config = preset("interaction");
     config.preset = "fitted";
-    config.likelihood_power = 0.01;
-    config.standing_start_rate_per_s = 0.25528058992631664;
-    config.mode_speed_spread_mps2 = 0.740072258480923;
+    config.blocked_resampling = true;
+    config.likelihood_power = 0.3;
+    config.standing_start_rate_per_s = 0.2552805899262642;
+    config.mode_speed_spread_mps2 = 0.7400722584809233;
     config.action.idm_min_gap_m = 0.1196922491355428;
     config.action.idm_time_headway_s = 0.04289028959263359;
     config.action.idm_accel_mps2 = 0.3547688933289148;
@@ -463,10 +465,10 @@ FilterConfig preset(std::string_view name) {
     config.action.sampling_sigma_factor = 0.027861656080318334;
     config.action.desired_speed_factor = 2.9681523245932495;
     config.action.lateral_offset_time_s = 18.838277363481446;
-    config.action.rollout_accel_relax_s = 0.7637979286309026;
-    config.action.rollout_yaw_relax_s = 1.1861092255002865;
-    config.process_noise.x_m = 0.015391041488032236;
-    config.process_noise.y_m = 0.014421567045899968;
+    config.action.rollout_accel_relax_s = 0.7637979286308976;
+    config.action.rollout_yaw_relax_s = 1.186109225500364;
+    config.process_noise.x_m = 0.015391041488032312;
+    config.process_noise.y_m = 0.014421567045899874;
     return config;
   }
   std::string list;
