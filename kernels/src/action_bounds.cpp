@@ -135,6 +135,11 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
           const double t_i = std::max(d_entry, 0.0) / std::max(v, 0.1);
           const double t_j = std::max(d_entry_j, 0.0) / std::max(vj, 0.1);
           before = t_i < t_j;
+        } else if (ap.gap_acceptance) {
+          // Yielding means not making the other brake: go first only with a clear gap.
+          const double t_i_exit = std::max(d_exit, 0.0) / std::max(v, 0.1);
+          const double t_j = std::max(d_entry_j, 0.0) / std::max(vj, 0.1);
+          before = t_i_exit + ap.conflict_time_gap_s < t_j;
         }
         // Once the other has left, only an agent passing after it still keeps the time gap.
         if (d_exit_j <= 0.0 && (before || d_exit_j <= -vj * ap.conflict_time_gap_s)) continue;

@@ -49,6 +49,7 @@ void expectSame(const FilterConfig& a, const FilterConfig& b) {
   EXPECT_EQ(a.threads, b.threads);
   EXPECT_EQ(a.likelihood_power, b.likelihood_power);
   EXPECT_EQ(a.blocked_resampling, b.blocked_resampling);
+  EXPECT_EQ(a.maneuver_horizon_s, b.maneuver_horizon_s);
   EXPECT_EQ(a.standing_start_rate_per_s, b.standing_start_rate_per_s);
   EXPECT_EQ(a.mode_speed_spread_mps2, b.mode_speed_spread_mps2);
   const kernels::ActionParams &x = a.action, &y = b.action;
@@ -72,6 +73,7 @@ void expectSame(const FilterConfig& a, const FilterConfig& b) {
   EXPECT_EQ(x.curvature_window_m, y.curvature_window_m);
   EXPECT_EQ(x.curve_brake_max_mps2, y.curve_brake_max_mps2);
   EXPECT_EQ(x.interactions, y.interactions);
+  EXPECT_EQ(x.gap_acceptance, y.gap_acceptance);
   EXPECT_EQ(x.rollout_sigma_factor, y.rollout_sigma_factor);
   EXPECT_EQ(x.sampling_sigma_factor, y.sampling_sigma_factor);
   EXPECT_EQ(x.desired_speed_factor, y.desired_speed_factor);
@@ -104,6 +106,7 @@ FilterConfig everythingChanged() {
   c.threads = 7;
   c.likelihood_power = 0.125;
   c.blocked_resampling = true;
+  c.maneuver_horizon_s = 4.5;
   c.standing_start_rate_per_s = 0.3;
   c.mode_speed_spread_mps2 = 0.45;
   kernels::ActionParams& a = c.action;
@@ -127,6 +130,7 @@ FilterConfig everythingChanged() {
   a.curvature_window_m = 7.0;
   a.curve_brake_max_mps2 = 2.5;
   a.interactions = true;
+  a.gap_acceptance = true;
   a.rollout_sigma_factor = 0.25;
   a.sampling_sigma_factor = 0.4;
   a.desired_speed_factor = 1.3;
@@ -296,8 +300,8 @@ TEST(Config, RoundTripOfAModifiedConfiguration) {
 
 TEST(Config, ToJsonWritesEveryKey) {
   const nlohmann::json j = nlohmann::json::parse(toJson(FilterConfig{}));
-  EXPECT_EQ(j.size(), 1u + 15u + 1u + 3u);  // preset, 15 scalars, action, 3 sigma groups
-  EXPECT_EQ(j.at("action").size(), 26u);
+  EXPECT_EQ(j.size(), 1u + 16u + 1u + 3u);  // preset, 16 scalars, action, 3 sigma groups
+  EXPECT_EQ(j.at("action").size(), 27u);
   for (const char* group : {"process_noise", "measurement_noise", "initial_noise"}) {
     EXPECT_EQ(j.at(group).size(), 4u) << group;
     for (const char* key : {"x_m", "y_m", "theta_rad", "v_mps"}) EXPECT_TRUE(j.at(group).contains(key));

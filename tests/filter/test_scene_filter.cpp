@@ -529,3 +529,47 @@ TEST(SceneFilter, BlockedResamplingKeepsPassingOrdersConsistentAndIsBitIdentical
     for (std::size_t k = 0; k < ia[q].routes.size(); ++k)
       EXPECT_EQ(ia[q].routes[k].probability, ib[q].routes[k].probability);
 }
+
+TEST(SceneFilter, ManeuverHorizonLeavesFarConflictsToTheRuleAndGapAcceptanceLetsTheYieldingAgentGo) {
+  // V0 comes from the south towards the junction where it must yield to V1 on the main road; V1
+  // starts at the far end of its approach, about 10 s from the junction, while V0 is 4-5 s from it.
+  // With a 3 s maneuver horizon V0 negotiates no order with V1 until 3.0 s. Without a known order
+  // the rule decides: by default V0 waits for V1 (a yield bound now), with gap acceptance it goes
+  // first (it clears the junction long before V1 arrives).
+  const auto map = intersection();
+  FilterConfig waits = precise();
+  waits.maneuver_horizon_s = 3.0;
+  FilterConfig goes = waits;
+  goes.action.gap_acceptance = true;
+  FilterConfig paper = precise();
+  SceneFilter a(map, waits), b(map, goes), c(map, paper);
+  const std::vector<ScriptedAgent> script{{1, routeOf(*map, {11, 114, 42}), [](double t) { return 60.0 + 8.0 * t; }},
+                                          {2, routeOf(*map, {41, 142, 22}), [](double t) { return 10.0 * t; }}};
+  const auto share = [](const AgentIntention& agent, Influence kind) {
+    for (const InfluenceShare& s : agent.influences)
+      if (s.influence == kind) return s.share;
+    return 0.0;
+  };
+  const auto ordersAbout = [](const AgentIntention& agent, AgentId other) {
+    for (const ManeuverBelief& m : agent.maneuvers)
+      for (const PassingOrder& o : m.orders)
+        if (o.other == other) return true;
+    return false;
+  };
+  double waits_share = 0.0, goes_share = 0.0;
+  for (int k = 0; 0.2 * k <= 3.0 + 1e-9; ++k) {
+    const auto ms = test::measure(script, 0.2 * k);
+    a.update(0.2 * k, ms);
+    b.update(0.2 * k, ms);
+    c.update(0.2 * k, ms);
+    EXPECT_FALSE(ordersAbout(a.intentions()[0], 2)) << "t = " << 0.2 * k;
+    EXPECT_FALSE(ordersAbout(b.intentions()[0], 2)) << "t = " << 0.2 * k;
+    if (k >= 5) {
+      waits_share += share(a.intentions()[0], Influence::conflict_after) / 11.0;
+      goes_share += share(b.intentions()[0], Influence::conflict_after) / 11.0;
+    }
+  }
+  EXPECT_TRUE(ordersAbout(c.intentions()[0], 2)) << "without a horizon the far conflict is negotiated";
+  EXPECT_GT(waits_share, 0.5) << "the rule: V0 waits for V1";
+  EXPECT_LT(goes_share, 0.05) << "gap acceptance: V0 goes first";
+}

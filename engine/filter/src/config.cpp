@@ -34,6 +34,7 @@ void forEachTopLevelScalar(Target& c, Visit&& visit) {
   visit("route_horizon_m", c.route_horizon_m);
   visit("reinjection_probability", c.reinjection_probability);
   visit("route_switch_probability", c.route_switch_probability);
+  visit("maneuver_horizon_s", c.maneuver_horizon_s);
   visit("agent_timeout_s", c.agent_timeout_s);
   visit("maneuvers", c.maneuvers);
   visit("rollout_from_measurement", c.rollout_from_measurement);
@@ -75,6 +76,7 @@ void forEachActionField(Target& a, Visit&& visit) {
   visit("rollout_accel_relax_s", a.rollout_accel_relax_s);
   visit("rollout_yaw_relax_s", a.rollout_yaw_relax_s);
   visit("interactions", a.interactions);
+  visit("gap_acceptance", a.gap_acceptance);
 }
 
 template <class Target, class Visit>
@@ -348,6 +350,7 @@ void validateWith(const FilterConfig& c, const Checker& check) {
   check.positive(c.route_horizon_m, "/route_horizon_m");
   check.probability(c.reinjection_probability, "/reinjection_probability");
   check.probability(c.route_switch_probability, "/route_switch_probability");
+  check.nonNegative(c.maneuver_horizon_s, "/maneuver_horizon_s");
   check.positive(c.agent_timeout_s, "/agent_timeout_s");
   check.require(std::isfinite(c.likelihood_power) && c.likelihood_power > 0.0 && c.likelihood_power <= 1.0,
                 "/likelihood_power", "in (0, 1]", c.likelihood_power);

@@ -6,6 +6,8 @@
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
 
+#include <algorithm>
+
 namespace interplay {
 
 namespace {
@@ -22,6 +24,7 @@ void SceneFilter::Impl::updateRelevance() {
   for (std::size_t q = 0; q < agents.size(); ++q)
     for (const Route& r : agents[q].routes)
       rear[q].push_back(r.path.project({agents[q].z.x, agents[q].z.y}).s_m - 0.5 * agents[q].z.length_m);
+  const double horizon = cfg.maneuver_horizon_s;
   for (std::size_t qa = 0; qa < agents.size(); ++qa) {
     AgentTrack& a = agents[qa];
     a.relevant.assign(a.routes.size(), 0);
@@ -36,6 +39,11 @@ void SceneFilter::Impl::updateRelevance() {
           for (std::uint32_t c = 0; c < slice.conflict_count && !rel; ++c) {
             const kernels::ConflictEntry& e = tables.conflicts[slice.conflict_begin + c];
             rel = !e.own_priority && rear[qa][k] < e.own_exit && rear[qb][kj] < e.other_exit;
+            if (rel && horizon > 0.0) {
+              const double front_a = rear[qa][k] + a.z.length_m, front_b = rear[qb][kj] + b.z.length_m;
+              rel = (e.own_entry - front_a) <= horizon * std::max(a.z.v, 1.0) &&
+                    (e.other_entry - front_b) <= horizon * std::max(b.z.v, 1.0);
+            }
           }
         }
         if (rel) a.relevant[k] |= ManeuverBits{1} << b.slot;

@@ -143,6 +143,13 @@ void SceneFilter::Impl::step_(double t_s, std::span<const Measurement> ms, std::
   pp.noise = {cfg.process_noise.x_m, cfg.process_noise.y_m, cfg.process_noise.theta_rad, cfg.process_noise.v_mps};
   pp.maneuvers = cfg.maneuvers;
   pp.seed = cfg.seed;
+  // With a maneuver horizon, orders count only where negotiated; the rest follows the map's rule.
+  std::vector<ManeuverBits> known;
+  if (cfg.maneuver_horizon_s > 0.0) {
+    known.assign(slot_used.size(), 0);
+    for (const AgentTrack& a : agents) known[a.slot] = a.relevant_any;
+    pp.maneuver_known = known.data();
+  }
   for (std::size_t k = 0; k < steps; ++k) {
     ++step;
     pp.step = step;

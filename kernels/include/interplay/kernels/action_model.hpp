@@ -56,6 +56,11 @@ struct ActionParams {
   double rollout_accel_relax_s = 0.0;
   double rollout_yaw_relax_s = 0.0;
   bool interactions = true;            ///< false: the map-based model (no preceding/conflict bounds)
+  /// Where no passing order is known (not negotiated, see FilterConfig::maneuver_horizon_s) and the
+  /// other agent has right of way: true = the agent goes first when it clears the area at its speed
+  /// at least conflict_time_gap_s before the other reaches it (gap acceptance); false (the paper)
+  /// = it always waits.
+  bool gap_acceptance = false;
 };
 
 /// An acceleration range [min, max].

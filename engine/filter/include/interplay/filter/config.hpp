@@ -34,6 +34,11 @@ struct FilterConfig {
   /// Per step, particle and agent: the chance that the agent's route is redrawn uniformly from its
   /// hypotheses (0 = the paper: routes stay fixed; a lost hypothesis then returns only by re-injection).
   double route_switch_probability = 0.0;
+  /// Passing orders are negotiated (hypotheses s_m) only for conflict areas that both agents reach
+  /// within this many seconds at their measured speeds (at least 1 m/s); farther conflicts follow
+  /// the map's rule (first come, first served where neither has right of way), in the filter as in
+  /// the rollouts. 0 = the paper: every conflict neither agent has passed.
+  double maneuver_horizon_s = 0.0;
   double agent_timeout_s = 1.0;                ///< an agent unmeasured this long is removed
   bool maneuvers = true;                       ///< false: one maneuver per agent (no passing orders)
   /// Where rollouts start: false (the paper) from each combination's weighted mean state; true from
