@@ -160,8 +160,12 @@ TEST(Config, FittedPresetIsTheCommittedOutputOfInterplayFit) {
   from_file.preset = p.preset;
   expectSame(from_file, p);
   EXPECT_EQ(toJson(from_file), toJson(p));
-  // The options the fit turns on are on.
-  EXPECT_LT(p.likelihood_power, 1.0);
+  // The options the fit and its start turn on are on. (With blocked resampling and the maneuver
+  // horizon the fit's tempering grid picks the full likelihood, power 1.)
+  EXPECT_TRUE(p.blocked_resampling);
+  EXPECT_GT(p.maneuver_horizon_s, 0.0);
+  EXPECT_TRUE(p.action.gap_acceptance);
+  EXPECT_GT(p.likelihood_power, 0.0);
   EXPECT_GT(p.action.rollout_accel_relax_s, 0.0);
   EXPECT_GT(p.mode_speed_spread_mps2, 0.0);
 }
