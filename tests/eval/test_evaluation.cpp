@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <sstream>
 
@@ -163,6 +164,37 @@ TEST(Evaluate, JsonHasTheDocumentedSchema) {
   // CV on a scene with a standing vehicle that turns: worse than nothing at 5 s is impossible to
   // assert; but its errors are finite and ordered by horizon.
   EXPECT_LT(j["models"]["cv"]["all"]["ml_fde"]["1"].get<double>(), j["models"]["cv"]["all"]["ml_fde"]["5"].get<double>());
+}
+
+TEST(Evaluate, ReportsTheFiltersHealthAndBlockedResamplingKeepsMoreEffectiveParticles) {
+  // The roundabout scene's vehicles, map-based (no passing orders): joint resampling weights whole
+  // scenes by the product of every vehicle's likelihood, blocked resampling each vehicle by its own.
+  const SimFiles sim = simulatedRecording("roundabout", 2);
+  EvalOptions joint = smallOptions();
+  joint.models = {"map-based"};
+  joint.filter.measurement_noise = {0.2, 0.2, 0.05, 0.2};
+  EvalOptions blocked = joint;
+  blocked.filter.blocked_resampling = true;
+  const EvalReport a = evaluate(sim.map, {sim.file}, joint), b = evaluate(sim.map, {sim.file}, blocked);
+  const ModelReport &ma = a.models[0], &mb = b.models[0];
+  ASSERT_GT(ma.ess_fraction.n, 10u);
+  EXPECT_EQ(ma.ess_fraction.n, mb.ess_fraction.n);
+  for (const ModelReport* m : {&ma, &mb}) {
+    EXPECT_GT(m->ess_fraction.mean().value(), 0.0);
+    EXPECT_LE(m->ess_fraction.mean().value(), 1.0);
+    EXPECT_GE(m->ess_below_tenth.mean().value(), 0.0);
+    EXPECT_LE(m->ess_below_tenth.mean().value(), 1.0);
+  }
+  EXPECT_NEAR(mb.largest_block_agents.mean().value(), 1.0, 1e-12) << "without orders every vehicle is its own block";
+  EXPECT_GT(ma.largest_block_agents.mean().value(), 1.5) << "joint: one block of every agent";
+  EXPECT_GT(mb.ess_fraction.mean().value(), ma.ess_fraction.mean().value());
+  const nlohmann::json j = nlohmann::json::parse(evalReportToJson(b));
+  const nlohmann::json& rt = j["runtime"]["models"]["map-based"];
+  EXPECT_DOUBLE_EQ(rt["ess_fraction_mean"].get<double>(), mb.ess_fraction.mean().value());
+  EXPECT_TRUE(rt["ess_below_tenth_fraction"].is_number());
+  EXPECT_TRUE(rt["largest_block_agents_mean"].is_number());
+  std::printf("mean ESS / N: joint %.3f (largest block %.2f agents), blocked %.3f\n", ma.ess_fraction.mean().value(),
+              ma.largest_block_agents.mean().value(), mb.ess_fraction.mean().value());
 }
 
 TEST(Evaluate, SameSeedSameResultForOneAndTwoThreads) {

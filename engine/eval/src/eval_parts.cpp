@@ -118,6 +118,9 @@ std::string serialiseEvalPart(const EvalReport& r) {
                       {"update_ms_steps", m.update_ms_steps},
                       {"combinations", statJson(m.combinations_rolled_out)},
                       {"pruned", statJson(m.pruned_probability)},
+                      {"ess", statJson(m.ess_fraction)},
+                      {"ess_low", statJson(m.ess_below_tenth)},
+                      {"block", statJson(m.largest_block_agents)},
                       {"calibration", bins}});
   }
   json rows = json::array();
@@ -157,6 +160,9 @@ EvalReport parseEvalPart(std::string_view bytes, const std::string& what) {
       mr.update_ms_steps = m.at("update_ms_steps").get<std::vector<double>>();
       mr.combinations_rolled_out = statFrom(m.at("combinations"));
       mr.pruned_probability = statFrom(m.at("pruned"));
+      mr.ess_fraction = statFrom(m.at("ess"));
+      mr.ess_below_tenth = statFrom(m.at("ess_low"));
+      mr.largest_block_agents = statFrom(m.at("block"));
       mr.route_calibration.bins.clear();
       for (const json& b : m.at("calibration"))
         mr.route_calibration.bins.push_back({b.at(0).get<double>(), b.at(1).get<std::size_t>(), b.at(2).get<std::size_t>()});

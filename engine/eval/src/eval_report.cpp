@@ -123,6 +123,9 @@ std::string evalReportToJson(const EvalReport& r, int indent) {
     if (scene) {
       t["combinations_rolled_out_mean"] = meanJson(m.combinations_rolled_out);
       t["pruned_probability_mean"] = meanJson(m.pruned_probability);
+      t["ess_fraction_mean"] = meanJson(m.ess_fraction);
+      t["ess_below_tenth_fraction"] = meanJson(m.ess_below_tenth);
+      t["largest_block_agents_mean"] = meanJson(m.largest_block_agents);
     }
     per_model[m.name] = t;
   }
@@ -211,6 +214,11 @@ std::string evalReportTable(const EvalReport& r) {
   for (const ModelReport& m : r.models)
     out << "  " << m.name << ": update " << cell(m.update_ms.mean()) << " ms, prediction " << cell(m.predict_ms.mean())
         << " ms" << (isSceneModel(m.name) ? " (" + cell(m.combinations_rolled_out.mean(), 1) + " combinations rolled out)" : "")
+        << (isSceneModel(m.name) && m.ess_fraction.n > 0
+                ? "; ESS " + cell(m.ess_fraction.mean().value() * 100.0, 1) + " % of N, below 10 % in " +
+                      cell(m.ess_below_tenth.mean().value() * 100.0, 1) + " % of updates, largest block " +
+                      cell(m.largest_block_agents.mean(), 1) + " agents"
+                : "")
         << "\n";
   out << "True routes: " << r.route_determined << " determined, " << r.route_ambiguous << " ambiguous, " << r.route_unmatched
       << " unmatched, " << r.route_no_hypotheses << " off the map";

@@ -243,6 +243,15 @@ void evalFile(const std::shared_ptr<const Map>& map, const TrackFile& file, std:
       models[m]->update(t, z);
       const double ms = msSince(t_update);
       report.models[m].update_ms.add(ms);
+      if (const auto* scene = dynamic_cast<const ScenePredictor*>(models[m].get())) {
+        const FilterDiagnostics& d = scene->filter().diagnostics();
+        if (d.particles > 0 && d.agents > 0) {
+          const double n = static_cast<double>(d.particles);
+          report.models[m].ess_fraction.add(d.ess / n);
+          report.models[m].ess_below_tenth.add(d.ess < 0.1 * n ? 1.0 : 0.0);
+          report.models[m].largest_block_agents.add(static_cast<double>(d.largest_block_agents));
+        }
+      }
       if (m == runtime_index) runtime_steps.push_back(ms);
     }
     if (options.observer) options.observer->updated(t, model_views);
@@ -464,6 +473,9 @@ void mergeEvalReport(EvalReport& total, const EvalReport& part) {
     a.update_ms_steps.insert(a.update_ms_steps.end(), b.update_ms_steps.begin(), b.update_ms_steps.end());
     addStat(a.combinations_rolled_out, b.combinations_rolled_out);
     addStat(a.pruned_probability, b.pruned_probability);
+    addStat(a.ess_fraction, b.ess_fraction);
+    addStat(a.ess_below_tenth, b.ess_below_tenth);
+    addStat(a.largest_block_agents, b.largest_block_agents);
     for (std::size_t k = 0; k < a.route_calibration.bins.size(); ++k) {
       a.route_calibration.bins[k].p_sum += b.route_calibration.bins[k].p_sum;
       a.route_calibration.bins[k].pairs += b.route_calibration.bins[k].pairs;

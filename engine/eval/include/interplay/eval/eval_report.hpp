@@ -36,6 +36,10 @@ struct ModelReport {
   std::vector<double> update_ms_steps;  ///< every update (for percentiles)
   MeanStat combinations_rolled_out;     ///< per prediction (scene models)
   MeanStat pruned_probability;          ///< per prediction (scene models)
+  /// The filter's health per update (scene models, updates with particles): ESS / N (the smallest
+  /// block's with blocked resampling), whether it was below 0.1 N (1 or 0), and the agents of the
+  /// largest resampling block.
+  MeanStat ess_fraction, ess_below_tenth, largest_block_agents;
   RouteCalibration route_calibration;   ///< P(route) against the route driven (scene models, all samples)
 };
 
