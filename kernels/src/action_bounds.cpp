@@ -13,33 +13,6 @@ double speedLimitAt(const RouteProfile& r, double s) {
   return r.limit_v[i == 0 ? 0 : i - 1];
 }
 
-// Position only (no heading, so no atan2) at arc length s: the pure-pursuit target.
-void profilePositionAt(const RouteProfile& r, double s, double& x, double& y) {
-  const double sc = std::clamp(s, 0.0, r.ps.back());
-  const std::size_t i = profileSegmentAt(r, sc);
-  const double len = r.ps[i + 1] - r.ps[i];
-  const double t = len > 0.0 ? (sc - r.ps[i]) / len : 0.0;
-  x = r.px[i] + t * (r.px[i + 1] - r.px[i]);
-  y = r.py[i] + t * (r.py[i + 1] - r.py[i]);
-}
-
-// Position and unit tangent at arc length s (no atan2 and no sin/cos of it): the lane-keeping
-// frame. A zero-length segment has the tangent (1, 0), the heading 0 that atan2(0, 0) gives.
-struct ProfileFrame {
-  double x, y, ux, uy;
-};
-
-ProfileFrame profileFrameAt(const RouteProfile& r, double s) {
-  const double sc = std::clamp(s, 0.0, r.ps.back());
-  const std::size_t i = profileSegmentAt(r, sc);
-  const double len = r.ps[i + 1] - r.ps[i];
-  const double t = len > 0.0 ? (sc - r.ps[i]) / len : 0.0;
-  const double dx = r.px[i + 1] - r.px[i], dy = r.py[i + 1] - r.py[i];
-  const double norm = std::sqrt(dx * dx + dy * dy);
-  const ProfileFrame f{r.px[i] + t * dx, r.py[i] + t * dy, norm > 0.0 ? dx / norm : 1.0, norm > 0.0 ? dy / norm : 0.0};
-  return f;
-}
-
 }  // namespace
 
 ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, const PropagateParams& p,

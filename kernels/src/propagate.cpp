@@ -26,13 +26,39 @@ constexpr unsigned kDraws = 6;  // normals per agent-particle update
 
 }  // namespace
 
-ProfilePoint profilePointAt(const RouteProfile& r, double s) {
+namespace {
+
+// The one lookup behind profilePointAt, profileFrameAt and profilePositionAt: the segment at the
+// clamped arc length, the fraction along it and its direction.
+struct SegmentPoint {
+  std::size_t i;
+  double t, dx, dy;
+};
+
+SegmentPoint segmentPointAt(const RouteProfile& r, double s) {
   const double sc = std::clamp(s, 0.0, r.ps.back());
   const std::size_t i = profileSegmentAt(r, sc);
   const double len = r.ps[i + 1] - r.ps[i];
-  const double t = len > 0.0 ? (sc - r.ps[i]) / len : 0.0;
-  const double dx = r.px[i + 1] - r.px[i], dy = r.py[i + 1] - r.py[i];
-  return {r.px[i] + t * dx, r.py[i] + t * dy, std::atan2(dy, dx)};
+  return {i, len > 0.0 ? (sc - r.ps[i]) / len : 0.0, r.px[i + 1] - r.px[i], r.py[i + 1] - r.py[i]};
+}
+
+}  // namespace
+
+ProfilePoint profilePointAt(const RouteProfile& r, double s) {
+  const SegmentPoint p = segmentPointAt(r, s);
+  return {r.px[p.i] + p.t * p.dx, r.py[p.i] + p.t * p.dy, std::atan2(p.dy, p.dx)};
+}
+
+ProfileFrame profileFrameAt(const RouteProfile& r, double s) {
+  const SegmentPoint p = segmentPointAt(r, s);
+  const double norm = std::sqrt(p.dx * p.dx + p.dy * p.dy);
+  return {r.px[p.i] + p.t * p.dx, r.py[p.i] + p.t * p.dy, norm > 0.0 ? p.dx / norm : 1.0, norm > 0.0 ? p.dy / norm : 0.0};
+}
+
+void profilePositionAt(const RouteProfile& r, double s, double& x, double& y) {
+  const SegmentPoint p = segmentPointAt(r, s);
+  x = r.px[p.i] + p.t * p.dx;
+  y = r.py[p.i] + p.t * p.dy;
 }
 
 double profileProject(const RouteProfile& r, double x, double y, double s_lo, double s_hi) {

@@ -115,6 +115,15 @@ struct ProfilePoint {
   double x = 0.0, y = 0.0, heading = 0.0;
 };
 ProfilePoint profilePointAt(const RouteProfile& r, double s);
+/// The same point with the segment's unit tangent instead of the heading (no atan2, and no sin/cos
+/// of it later): the lane-keeping frame. A zero-length segment has the tangent (1, 0), the heading
+/// 0 that atan2(0, 0) gives.
+struct ProfileFrame {
+  double x = 0.0, y = 0.0, ux = 1.0, uy = 0.0;
+};
+ProfileFrame profileFrameAt(const RouteProfile& r, double s);
+/// The same point's position only (the pure-pursuit target without a lateral offset).
+void profilePositionAt(const RouteProfile& r, double s, double& x, double& y);
 
 /// Arc length of the point on the profile's path closest to (x, y), searching only the segments
 /// that overlap [s_lo, s_hi] (a local projection around a known previous arc length).
