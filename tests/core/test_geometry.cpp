@@ -144,6 +144,31 @@ TEST(Geometry, BoxesIntersectWithMargin) {
 namespace {
 
 // Every pair of non-adjacent edges: the slow reference of polygonSelfIntersects' sweep.
+// A random test polygon of n vertices. Kind 0: on a coarse integer grid (shared points, touching
+// and collinear overlapping edges are common); 1: in general position; 2: a thin strip along
+// `angle`, out along one side and back along the other, `spacing` apart along it and `half_width`
+// to each side, the sides jittered by N(0, jitter) (none for 0).
+std::vector<Vec2> randomPolygon(std::mt19937_64& rng, int kind, int n, double angle, double spacing, double half_width,
+                                double jitter) {
+  std::vector<Vec2> poly;
+  for (int v = 0; v < n; ++v) {
+    if (kind == 0) {
+      std::uniform_int_distribution<int> g(0, 4);
+      poly.emplace_back(g(rng), g(rng));
+    } else if (kind == 1) {
+      std::uniform_real_distribution<double> u(-10.0, 10.0);
+      poly.emplace_back(u(rng), u(rng));
+    } else {
+      const double half = n / 2;
+      const double along = v < half ? v : n - 1 - v, side = v < half ? -half_width : half_width;
+      const double off = jitter > 0.0 ? std::normal_distribution<double>(0.0, jitter)(rng) : 0.0;
+      const Vec2 dir(std::cos(angle), std::sin(angle)), nrm(-std::sin(angle), std::cos(angle));
+      poly.push_back(along * spacing * dir + (side + off) * nrm);
+    }
+  }
+  return poly;
+}
+
 bool selfIntersectsAllPairs(const std::vector<Vec2>& polygon) {
   const std::size_t n = polygon.size();
   if (n < 4) return false;
@@ -166,23 +191,7 @@ TEST(Geometry, PolygonSelfIntersectionSweepAgreesWithAllPairs) {
     const int kind = trial % 3;
     std::uniform_int_distribution<int> count(4, 40);
     const int n = count(rng);
-    std::vector<Vec2> poly;
-    for (int v = 0; v < n; ++v) {
-      if (kind == 0) {
-        std::uniform_int_distribution<int> g(0, 4);
-        poly.emplace_back(g(rng), g(rng));
-      } else if (kind == 1) {
-        std::uniform_real_distribution<double> u(-10.0, 10.0);
-        poly.emplace_back(u(rng), u(rng));
-      } else {
-        // A strip along a random direction: out along one side, back along the other, jittered.
-        std::normal_distribution<double> jitter(0.0, 0.3);
-        const double angle = 0.7 * trial, half = n / 2;
-        const double along = v < half ? v : n - 1 - v, side = v < half ? -1.0 : 1.0;
-        const Vec2 dir(std::cos(angle), std::sin(angle)), nrm(-std::sin(angle), std::cos(angle));
-        poly.push_back(along * 2.0 * dir + (side + jitter(rng)) * nrm);
-      }
-    }
+    const std::vector<Vec2> poly = randomPolygon(rng, kind, n, 0.7 * trial, 2.0, 1.0, 0.3);
     const bool expected = selfIntersectsAllPairs(poly);
     ASSERT_EQ(polygonSelfIntersects(poly), expected) << "trial " << trial;
     intersecting += expected ? 1 : 0;
@@ -217,21 +226,7 @@ TEST(Geometry, PolygonIndexAgreesWithSegmentTouchesPolygon) {
   for (int trial = 0; trial < 1500; ++trial) {
     const int kind = trial % 3;
     const int n = std::uniform_int_distribution<int>(3, 30)(rng);
-    std::vector<Vec2> poly;
-    for (int v = 0; v < n; ++v) {
-      if (kind == 0) {
-        std::uniform_int_distribution<int> g(0, 4);
-        poly.emplace_back(g(rng), g(rng));
-      } else if (kind == 1) {
-        std::uniform_real_distribution<double> u(-10.0, 10.0);
-        poly.emplace_back(u(rng), u(rng));
-      } else {
-        const double angle = 0.3 * trial, half = n / 2;
-        const double along = v < half ? v : n - 1 - v, side = v < half ? -1.75 : 1.75;
-        const Vec2 dir(std::cos(angle), std::sin(angle)), nrm(-std::sin(angle), std::cos(angle));
-        poly.push_back(along * 0.5 * dir + side * nrm);
-      }
-    }
+    const std::vector<Vec2> poly = randomPolygon(rng, kind, n, 0.3 * trial, 0.5, 1.75, 0.0);
     const PolygonIndex index(poly);
     for (int q = 0; q < 40; ++q) {
       Vec2 a, b;
