@@ -225,7 +225,7 @@ def test_fitted_preset_splits_modes_into_variants():
     p = e.predict(horizon_s=3.0)
     probs, _, _ = p.modes(1)
     variants = [m["variant"] for m in p.explanations(1)]
-    assert set(variants) <= {"nominal", "slow", "fast", "waits"}
+    assert set(variants) <= {"nominal", "slow", "fast", "slower", "faster", "slowest", "fastest", "waits"}
     assert variants[0] == "nominal"
     assert abs(probs.sum() - 1.0) < 1e-9
 

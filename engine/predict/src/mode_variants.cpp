@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
+#include <stdexcept>
+#include <string>
 
 namespace interplay {
 
@@ -50,7 +53,54 @@ void positionAt(const Path& p, double s, double fallback_heading, double& x, dou
   heading = len > 1e-9 ? std::atan2(p.y[i + 1] - p.y[i], p.x[i + 1] - p.x[i]) : fallback_heading;
 }
 
+// A quantizer from its upper levels (ascending, > 0) and their masses: levels -l..., 0, +l...;
+// names ascending, all 2 h + 1 of them.
+SpeedQuantizer symmetricQuantizer(std::initializer_list<double> upper, std::initializer_list<double> upper_masses,
+                                  std::initializer_list<const char*> names) {
+  SpeedQuantizer q;
+  const std::size_t h = upper.size();
+  q.count = static_cast<unsigned>(2 * h + 1);
+  double outer = 0.0, between = 0.0;
+  for (std::size_t i = 0; i < h; ++i) {
+    const double l = upper.begin()[i], m = upper_masses.begin()[i];
+    q.levels[h + 1 + i] = l;
+    q.levels[h - 1 - i] = -l;
+    q.masses[h + 1 + i] = m;
+    q.masses[h - 1 - i] = m;
+    outer += 2.0 * m;
+    between += 2.0 * m * l * l;
+  }
+  q.levels[h] = 0.0;
+  q.masses[h] = 1.0 - outer;
+  for (std::size_t i = 0; i < names.size() && i < q.names.size(); ++i) q.names[i] = names.begin()[i];
+  q.within_variance = 1.0 - between;
+  return q;
+}
+
 }  // namespace
+
+const SpeedQuantizer& speedQuantizer(unsigned count) {
+  // Lloyd-Max quantizers of N(0, 1), iterated to convergence in double precision (the centroid
+  // and midpoint conditions hold to 1e-15; tests/predict/test_mode_variants.cpp checks them).
+  // Symmetric by construction: the upper half mirrors the lower, the middle mass is what is left.
+  static const SpeedQuantizer q3 = symmetricQuantizer({1.2240063619249617}, {0.27026782648771586},
+                                                      {"slow", "nominal", "fast"});
+  static const SpeedQuantizer q5 = symmetricQuantizer({0.76456757116981944, 1.7241474071611513},
+                                                      {0.24444142947923606, 0.10668401065264813},
+                                                      {"slower", "slow", "nominal", "fast", "faster"});
+  static const SpeedQuantizer q7 =
+      symmetricQuantizer({0.56057688827380692, 1.188146953068872, 2.0333691813001709},
+                         {0.19866751394746374, 0.13734436199545749, 0.053616231985091717},
+                         {"slowest", "slower", "slow", "nominal", "fast", "faster", "fastest"});
+  switch (count) {
+    case 3: return q3;
+    case 5: return q5;
+    case 7: return q7;
+    default:
+      throw std::invalid_argument("speedQuantizer: " + std::to_string(count) +
+                                  " speed variants; the counts are 3, 5 and 7");
+  }
+}
 
 AgentMode retimedMode(const AgentMode& mode, const VariantStart& start, double accel_offset) {
   AgentMode out = mode;
@@ -76,7 +126,8 @@ AgentMode retimedMode(const AgentMode& mode, const VariantStart& start, double a
 }
 
 std::vector<AgentMode> longitudinalVariants(const std::vector<AgentMode>& modes, const VariantStart& start,
-                                            double start_rate_per_s, double spread_mps2) {
+                                            double start_rate_per_s, double spread_mps2,
+                                            unsigned speed_variants) {
   std::vector<AgentMode> out;
   const bool standing = start.v < kStandingSpeed_mps;
   for (const AgentMode& mode : modes) {
@@ -104,21 +155,23 @@ std::vector<AgentMode> longitudinalVariants(const std::vector<AgentMode>& modes,
       continue;
     }
     if (!standing && spread_mps2 > 0.0) {
-      const double offset = std::sqrt(3.0) * spread_mps2;
-      const double weights[3] = {2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0};
-      const double offsets[3] = {0.0, -offset, offset};
-      const char* names[3] = {"nominal", "slow", "fast"};
-      for (int v = 0; v < 3; ++v) {
-        AgentMode m = retimedMode(mode, start, offsets[v]);
-        m.variant = names[v];
-        m.probability = mode.probability * weights[v];
+      const SpeedQuantizer& quant = speedQuantizer(speed_variants);
+      const double extra_per_t2 = std::sqrt(quant.within_variance) * spread_mps2 * 0.5;
+      const std::size_t first = out.size();
+      for (unsigned v = 0; v < quant.count; ++v) {
+        AgentMode m = retimedMode(mode, start, quant.levels[v] * spread_mps2);
+        m.variant = quant.names[v];
+        m.probability = mode.probability * quant.masses[v];
         for (std::size_t k = 0; k < m.points.size() && k < m.sigma_m.size(); ++k) {
           const double t = m.points[k].t_s - start.t0_s;
-          const double extra = std::sqrt(1.0 / 3.0) * spread_mps2 * 0.5 * t * t;
+          const double extra = extra_per_t2 * t * t;
           m.sigma_m[k] = std::sqrt(m.sigma_m[k] * m.sigma_m[k] + extra * extra);
         }
         out.push_back(std::move(m));
       }
+      // Most probable first within the mode (nominal, then the inner pairs slow before fast).
+      std::stable_sort(out.begin() + static_cast<std::ptrdiff_t>(first), out.end(),
+                       [](const AgentMode& a, const AgentMode& b) { return a.probability > b.probability; });
       continue;
     }
     out.push_back(mode);

@@ -456,7 +456,7 @@ ScenePrediction ScenePredictor::predictJoint(const PredictOptions& options) cons
       VariantStart st{z ? z->x : intentions[q].mean_x, z ? z->y : intentions[q].mean_y,
                       z ? z->theta : intentions[q].mean_theta, z ? z->v : intentions[q].mean_v, t0};
       per_agent[q].modes = longitudinalVariants(per_agent[q].modes, st, cfg.standing_start_rate_per_s,
-                                                cfg.mode_speed_spread_mps2);
+                                                cfg.mode_speed_spread_mps2, cfg.mode_speed_variants);
     }
     std::stable_sort(per_agent[q].modes.begin(), per_agent[q].modes.end(),
                      [](const AgentMode& x, const AgentMode& y) { return x.probability > y.probability; });

@@ -62,11 +62,16 @@ struct FilterConfig {
   /// waiting time, fitted from recordings); each of its modes is split into "waits" (stays for the
   /// whole horizon, P = exp(-rate T)) and the model's rollout. 0 = no split (the paper).
   double standing_start_rate_per_s = 0.0;
-  /// Predictions: each mode gets longitudinal variants "slow" and "fast" (acceleration offset of
-  /// -+sqrt(3) times this, m/s^2, P = 1/6 each; "nominal" keeps 2/3: the three-point Gauss-Hermite
-  /// rule of a Gaussian acceleration offset), so that the modes span how fast the agent may go.
-  /// 0 = no variants (the paper). The predicted sigma_m grows by the same spread.
+  /// Predictions: each mode of a moving agent splits into longitudinal variants, re-timed along its
+  /// path by a Gaussian acceleration offset of this standard deviation (m/s^2, fitted), quantized
+  /// into mode_speed_variants levels (predict/mode_variants.hpp), so that the modes span how fast
+  /// the agent may go. 0 = no variants (the paper). The predicted sigma_m keeps the spread the
+  /// levels leave out.
   double mode_speed_spread_mps2 = 0.0;
+  /// Predictions: how many speed variants per mode (3, 5 or 7: the optimal quantizer of the offset
+  /// with that many levels; with 5, an agent with one likely route fills five of the six modes
+  /// minFDE@6 scores with its speeds).
+  unsigned mode_speed_variants = 3;
   double lane_match_heading_rad = std::numbers::pi / 4.0;  ///< lane matching heading tolerance
   double lane_match_margin_m = 0.5;            ///< lane matching lateral tolerance beyond the bounds
   std::uint64_t seed = 1;                      ///< results are a pure function of seed and input

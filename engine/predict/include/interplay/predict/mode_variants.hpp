@@ -6,6 +6,7 @@
 
 #include "interplay/types.hpp"
 
+#include <array>
 #include <vector>
 
 namespace interplay {
@@ -25,15 +26,37 @@ inline constexpr double kStandingSpeed_mps = 0.5;
 /// is kept too.
 AgentMode retimedMode(const AgentMode& mode, const VariantStart& start, double accel_offset_mps2);
 
+/// The speed variants of a mode: the optimal (Lloyd-Max) quantizer of a standard normal
+/// acceleration offset with `count` levels. Each level is the mean of the offset over its cell
+/// (cells bounded by the midpoints between levels), its mass the cell's probability; the variance
+/// the levels leave out (the mean square error within the cells) is what every variant's sigma_m
+/// keeps. Levels ascending (slowest first), the middle one 0 ("nominal").
+struct SpeedQuantizer {
+  unsigned count = 0;
+  std::array<double, 7> levels{};  ///< in units of the spread; the first `count` are used
+  std::array<double, 7> masses{};  ///< sum to 1
+  std::array<const char*, 7> names{};
+  double within_variance = 0.0;  ///< 1 - sum masses * levels^2, in units of the spread squared
+};
+
+/// The quantizer with 3, 5 or 7 levels; std::invalid_argument for any other count.
+const SpeedQuantizer& speedQuantizer(unsigned count);
+
+/// The speed-variant counts speedQuantizer accepts.
+inline constexpr std::array<unsigned, 3> kSpeedVariantCounts{3, 5, 7};
+
 /// Every mode split into variants, most probable first:
 /// - a standing agent (v < kStandingSpeed_mps) with start_rate_per_s > 0: "waits" (stays where it
 ///   is for the whole horizon, P = exp(-rate T) of the mode's probability, T the mode's horizon) and
 ///   "nominal" (the rollout, the rest);
-/// - a moving agent with spread_mps2 > 0: "nominal" (2/3), "slow" and "fast" (1/6 each), re-timed by
-///   an acceleration offset of -/+ sqrt(3) spread (the three-point Gauss-Hermite rule of a Gaussian
-///   offset), every variant's sigma_m widened by the spread's standard deviation sqrt(1/3) spread t^2/2.
+/// - a moving agent with spread_mps2 > 0: `speed_variants` variants (3: "slow", "nominal", "fast";
+///   5 adds "slower" and "faster"; 7 adds "slowest" and "fastest"), re-timed by the acceleration
+///   offsets of speedQuantizer(speed_variants) times the spread, with the cells' masses; every
+///   variant's sigma_m widened by the spread left within the cells, sqrt(within_variance) spread
+///   t^2/2. "nominal" (offset 0) is the most probable variant of its mode.
 /// Modes stay as they are when neither applies.
 std::vector<AgentMode> longitudinalVariants(const std::vector<AgentMode>& modes, const VariantStart& start,
-                                            double start_rate_per_s, double spread_mps2);
+                                            double start_rate_per_s, double spread_mps2,
+                                            unsigned speed_variants = 3);
 
 }  // namespace interplay
