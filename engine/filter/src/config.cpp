@@ -448,7 +448,8 @@ FilterConfig preset(std::string_view name) {
   if (name == "fitted") {
     // Fitted by `interplay fit` to the shared INTERACTION training recordings (EP0 000, 005, 006,
     // 007 and FT 001, 005-014; EP0 001 and FT 000 kept out for validation), starting from
-    // `interaction` with blocked resampling (docs/fit_start.json): docs/fit.md has the command,
+    // `interaction` with blocked resampling, a 5 s maneuver horizon, gap acceptance and five speed
+    // variants (docs/fit_start.json): docs/fit.md has the command,
     // docs/fitted_config.json the output, which a test checks equals this preset. The default of
     // `interplay eval`.
     config = preset("interaction");
@@ -459,6 +460,7 @@ FilterConfig preset(std::string_view name) {
     config.likelihood_power = 1.0;
     config.standing_start_rate_per_s = 0.2552805899262642;
     config.mode_speed_spread_mps2 = 0.7412038793165847;
+    config.mode_speed_variants = 5;
     config.action.idm_min_gap_m = 0.10000000005746072;
     config.action.idm_time_headway_s = 0.00013643601371383327;
     config.action.idm_accel_mps2 = 0.3278133367560524;
