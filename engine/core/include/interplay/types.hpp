@@ -155,8 +155,9 @@ struct AgentMode {
   /// rollout took the action that led to it.
   std::vector<ActionExplanation> explanation;
   /// Longitudinal variant of the mode ("" when the model has none; "nominal", "slow", "fast",
-  /// "waits", "starts_later"): each route/maneuver mode is split into variants that together span
-  /// how fast the agent may go, each with its share of the mode's probability.
+  /// with 5 or 7 speed variants also "slower", "faster", "slowest", "fastest"; "waits" for a
+  /// standing agent): each route/maneuver mode is split into variants that together span how fast
+  /// the agent may go, each with its share of the mode's probability (predict/mode_variants.hpp).
   std::string variant;
 };
 
