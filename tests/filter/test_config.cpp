@@ -53,6 +53,7 @@ void expectSame(const FilterConfig& a, const FilterConfig& b) {
   EXPECT_EQ(a.standing_start_rate_per_s, b.standing_start_rate_per_s);
   EXPECT_EQ(a.mode_speed_spread_mps2, b.mode_speed_spread_mps2);
   EXPECT_EQ(a.mode_speed_variants, b.mode_speed_variants);
+  EXPECT_EQ(a.mode_merge_distance_m, b.mode_merge_distance_m);
   const kernels::ActionParams &x = a.action, &y = b.action;
   EXPECT_EQ(x.dt_s, y.dt_s);
   EXPECT_EQ(x.idm_min_gap_m, y.idm_min_gap_m);
@@ -111,6 +112,7 @@ FilterConfig everythingChanged() {
   c.standing_start_rate_per_s = 0.3;
   c.mode_speed_spread_mps2 = 0.45;
   c.mode_speed_variants = 7;
+  c.mode_merge_distance_m = 0.75;
   kernels::ActionParams& a = c.action;
   a.dt_s = 0.1;
   a.idm_min_gap_m = 2.5;
@@ -306,7 +308,7 @@ TEST(Config, RoundTripOfAModifiedConfiguration) {
 
 TEST(Config, ToJsonWritesEveryKey) {
   const nlohmann::json j = nlohmann::json::parse(toJson(FilterConfig{}));
-  EXPECT_EQ(j.size(), 1u + 17u + 1u + 3u);  // preset, 17 scalars, action, 3 sigma groups
+  EXPECT_EQ(j.size(), 1u + 18u + 1u + 3u);  // preset, 18 scalars, action, 3 sigma groups
   EXPECT_EQ(j.at("action").size(), 27u);
   for (const char* group : {"process_noise", "measurement_noise", "initial_noise"}) {
     EXPECT_EQ(j.at(group).size(), 4u) << group;
@@ -396,6 +398,7 @@ TEST(Config, OutOfRangeValuesAreErrors) {
            Case{R"({"likelihood_power": 1.5})", "my.json: /likelihood_power: must be in (0, 1]"},
            Case{R"({"standing_start_rate_per_s": -0.1})", "my.json: /standing_start_rate_per_s: must be finite and >= 0"},
            Case{R"({"mode_speed_spread_mps2": -1})", "my.json: /mode_speed_spread_mps2: must be finite and >= 0"},
+           Case{R"({"mode_merge_distance_m": -1})", "my.json: /mode_merge_distance_m: must be finite and >= 0"},
            Case{R"({"mode_speed_variants": 4})", "my.json: /mode_speed_variants: must be 3, 5 or 7 (got 4)"},
            Case{R"({"action": {"desired_speed_factor": 0}})", "my.json: /action/desired_speed_factor: must be finite and > 0"},
            Case{R"({"action": {"sampling_sigma_factor": -1}})", "my.json: /action/sampling_sigma_factor: must be finite and >= 0"},

@@ -221,3 +221,38 @@ TEST(ModeVariants, StandingAgentsWaitWithTheFittedStartRate) {
   // Rate 0: standing agents keep their rollout only.
   EXPECT_EQ(longitudinalVariants(modes, start, 0.0, 0.5).size(), 1u);
 }
+
+TEST(ModeVariants, ModesThatStayTogetherOnOneRouteAreOne) {
+  // Three modes on route {1, 2}: two differ only in an order that leaves the path as it is (0.2 m
+  // apart), one yields (it falls behind by metres); a fourth on another route lies on the first.
+  AgentMode a = straightMode(6.0, 15, 0.4), b = straightMode(6.0, 15, 0.3), yields = straightMode(4.0, 15, 0.2);
+  AgentMode other_route = straightMode(6.0, 15, 0.1);
+  other_route.route = {1, 3};
+  a.orders = {{7, true}};
+  b.orders = {{7, false}};
+  for (TrajectoryPoint& p : b.points) p.y += 0.2;
+  const std::vector<AgentMode> modes{b, yields, a, other_route};
+  const auto out = mergeCloseModes(modes, 0.5);
+  ASSERT_EQ(out.size(), 3u);
+  // The kept mode is the most probable member's (a), with the joined probability.
+  EXPECT_NEAR(out[0].probability, 0.7, 1e-12);
+  ASSERT_EQ(out[0].orders.size(), 1u);
+  EXPECT_TRUE(out[0].orders[0].before);
+  EXPECT_EQ(out[0].route, a.route);
+  // Points: the probability-weighted mean; sigma covers the spread between the members.
+  const double y_mean = 0.3 / 0.7 * 0.2;
+  const double t = 3.0, s_a = 0.1 * t;  // straightMode's sigma at t
+  EXPECT_NEAR(out[0].points.back().x, 18.0, 1e-9);
+  EXPECT_NEAR(out[0].points.back().y, y_mean, 1e-12);
+  const double between = 0.4 / 0.7 * y_mean * y_mean + 0.3 / 0.7 * (0.2 - y_mean) * (0.2 - y_mean);
+  EXPECT_NEAR(out[0].sigma_m.back(), std::sqrt(s_a * s_a + 0.5 * between), 1e-6);
+  EXPECT_NEAR(out[1].probability, 0.2, 1e-12);  // the yielding mode stays apart
+  EXPECT_EQ(out[2].route, other_route.route);   // another route never joins
+  EXPECT_NEAR(sumProbability(out), 1.0, 1e-12);
+  // Distance 0 (the paper): unchanged.
+  const auto same = mergeCloseModes(modes, 0.0);
+  ASSERT_EQ(same.size(), modes.size());
+  for (std::size_t i = 0; i < modes.size(); ++i) EXPECT_EQ(same[i].probability, modes[i].probability);
+  // Just below the modes' distance they stay apart.
+  EXPECT_EQ(mergeCloseModes(modes, 0.19).size(), 4u);
+}

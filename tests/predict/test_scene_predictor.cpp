@@ -5,11 +5,13 @@
 #include "interplay/filter/scene_tables_build.hpp"
 #include "interplay/kernels/rollout.hpp"
 #include "interplay/map/json_map.hpp"
+#include "interplay/predict/mode_variants.hpp"
 #include "interplay/predict/scene_predictor.hpp"
 #include "support/scene_support.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -390,6 +392,46 @@ TEST(ScenePredictor, ModesExplainEveryStepAndSpanTheSpeedWithVariants) {
     if (bound_by_other > 0) ++seeds_bound_by_other;
   }
   EXPECT_GT(seeds_bound_by_other, 0u) << "no explanation names another agent: someone yields to or follows someone";
+}
+
+TEST(ScenePredictor, ModesOfOneRouteThatStayTogetherAreJoined) {
+  // The left-turn scene at t = 5 s: with a merge distance the predictor's modes are the modes
+  // without it joined by mergeCloseModes (same filter, same rollouts), every agent keeps its
+  // probability mass, and in some seed some agent has modes joined (else the test says nothing).
+  const auto map = intersection();
+  std::size_t joined = 0;
+  for (const std::uint64_t seed : kYieldSeeds) {
+    FilterConfig cfg = precise();
+    cfg.seed = seed;
+    ScenePredictor plain(map, cfg);
+    cfg.mode_merge_distance_m = 1.0;
+    ScenePredictor merged(map, cfg);
+    const auto scene = leftTurnScene(*map);
+    feed(plain, scene, 5.0);
+    feed(merged, scene, 5.0);
+    PredictOptions o;
+    o.horizon_s = 4.0;
+    const ScenePrediction a = plain.predict(o), b = merged.predict(o);
+    for (const AgentPrediction& ap : a.agents) {
+      const AgentPrediction* bp = b.agent(ap.id);
+      ASSERT_NE(bp, nullptr);
+      const std::vector<AgentMode> expected = mergeCloseModes(ap.modes, 1.0);
+      ASSERT_EQ(bp->modes.size(), expected.size()) << "seed " << seed << " agent " << ap.id;
+      std::vector<double> pe, pb;
+      for (const AgentMode& m : expected) pe.push_back(m.probability);
+      for (const AgentMode& m : bp->modes) pb.push_back(m.probability);
+      std::sort(pe.begin(), pe.end());
+      std::sort(pb.begin(), pb.end());
+      double sum = 0.0;
+      for (std::size_t i = 0; i < pb.size(); ++i) {
+        EXPECT_NEAR(pb[i], pe[i], 1e-12);
+        sum += pb[i];
+      }
+      EXPECT_NEAR(sum, 1.0, 1e-9);
+      if (bp->modes.size() < ap.modes.size()) ++joined;
+    }
+  }
+  EXPECT_GT(joined, 0u) << "no modes joined in any seed";
 }
 
 TEST(ScenePredictor, RolloutsStartWithTheMeasuredAcceleration) {

@@ -43,6 +43,7 @@ void forEachTopLevelScalar(Target& c, Visit&& visit) {
   visit("standing_start_rate_per_s", c.standing_start_rate_per_s);
   visit("mode_speed_spread_mps2", c.mode_speed_spread_mps2);
   visit("mode_speed_variants", c.mode_speed_variants);
+  visit("mode_merge_distance_m", c.mode_merge_distance_m);
   visit("lane_match_heading_rad", c.lane_match_heading_rad);
   visit("lane_match_margin_m", c.lane_match_margin_m);
   visit("seed", c.seed);
@@ -359,6 +360,7 @@ void validateWith(const FilterConfig& c, const Checker& check) {
   check.nonNegative(c.mode_speed_spread_mps2, "/mode_speed_spread_mps2");
   check.require(c.mode_speed_variants == 3 || c.mode_speed_variants == 5 || c.mode_speed_variants == 7,
                 "/mode_speed_variants", "3, 5 or 7", static_cast<double>(c.mode_speed_variants));
+  check.nonNegative(c.mode_merge_distance_m, "/mode_merge_distance_m");
   check.require(std::isfinite(c.lane_match_heading_rad) && c.lane_match_heading_rad > 0.0 &&
                     c.lane_match_heading_rad <= std::numbers::pi,
                 "/lane_match_heading_rad", "in (0, pi]", c.lane_match_heading_rad);

@@ -125,6 +125,73 @@ AgentMode retimedMode(const AgentMode& mode, const VariantStart& start, double a
   return out;
 }
 
+namespace {
+
+bool withinAtEveryPoint(const AgentMode& a, const AgentMode& b, double distance_m) {
+  if (a.points.size() != b.points.size()) return false;
+  for (std::size_t k = 0; k < a.points.size(); ++k) {
+    const TrajectoryPoint& p = a.points[k];
+    const TrajectoryPoint& q = b.points[k];
+    if (p.t_s != q.t_s || std::hypot(p.x - q.x, p.y - q.y) > distance_m) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::vector<AgentMode> mergeCloseModes(const std::vector<AgentMode>& modes, double distance_m) {
+  if (!(distance_m > 0.0) || modes.size() < 2) return modes;
+  std::vector<std::size_t> order(modes.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return modes[a].probability > modes[b].probability; });
+  // Groups of members, each led by its most probable member (the first).
+  std::vector<std::vector<std::size_t>> groups;
+  for (const std::size_t i : order) {
+    bool joined = false;
+    for (auto& g : groups)
+      if (modes[g.front()].route == modes[i].route && withinAtEveryPoint(modes[g.front()], modes[i], distance_m)) {
+        g.push_back(i);
+        joined = true;
+        break;
+      }
+    if (!joined) groups.push_back({i});
+  }
+  std::vector<AgentMode> out;
+  for (const auto& g : groups) {
+    AgentMode m = modes[g.front()];
+    if (g.size() > 1) {
+      double W = 0.0;
+      for (const std::size_t i : g) W += modes[i].probability;
+      const bool weighted = W > 0.0;
+      const auto weight = [&](std::size_t i) { return weighted ? modes[i].probability / W : 1.0 / static_cast<double>(g.size()); };
+      for (std::size_t k = 0; k < m.points.size(); ++k) {
+        double x = 0.0, y = 0.0, c = 0.0, sn = 0.0, v = 0.0, s2 = 0.0;
+        for (const std::size_t i : g) {
+          const TrajectoryPoint& p = modes[i].points[k];
+          const double w = weight(i);
+          const double sigma = k < modes[i].sigma_m.size() ? modes[i].sigma_m[k] : 0.0;
+          x += w * p.x;
+          y += w * p.y;
+          c += w * std::cos(p.theta);
+          sn += w * std::sin(p.theta);
+          v += w * p.v;
+          s2 += w * (sigma * sigma + 0.5 * (p.x * p.x + p.y * p.y));
+        }
+        m.points[k].x = x;
+        m.points[k].y = y;
+        m.points[k].theta = std::atan2(sn, c);
+        m.points[k].v = v;
+        // E[sigma^2 + |p|^2 / 2] - |mean|^2 / 2, as for the combinations merged into a mode.
+        if (k < m.sigma_m.size()) m.sigma_m[k] = std::sqrt(std::max(0.0, s2 - 0.5 * (x * x + y * y)));
+      }
+      m.probability = W;
+    }
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
 std::vector<AgentMode> longitudinalVariants(const std::vector<AgentMode>& modes, const VariantStart& start,
                                             double start_rate_per_s, double spread_mps2,
                                             unsigned speed_variants) {

@@ -449,6 +449,8 @@ ScenePrediction ScenePredictor::predictJoint(const PredictOptions& options) cons
       }
       per_agent[q].modes.push_back(std::move(x.mode));
     }
+    // Modes that differ only in orders that leave the path as it is are one (mode_variants.hpp).
+    per_agent[q].modes = mergeCloseModes(per_agent[q].modes, cfg.mode_merge_distance_m);
     // Longitudinal variants of every mode (mode_variants.hpp).
     if (cfg.standing_start_rate_per_s > 0.0 || cfg.mode_speed_spread_mps2 > 0.0) {
       const std::size_t slot = filter_.slot(intentions[q].id);

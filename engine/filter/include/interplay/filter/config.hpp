@@ -72,6 +72,11 @@ struct FilterConfig {
   /// with that many levels; with 5, an agent with one likely route fills five of the six modes
   /// minFDE@6 scores with its speeds).
   unsigned mode_speed_variants = 3;
+  /// Predictions: an agent's modes on the same route that stay within this distance (m) of each
+  /// other at every point are one mode (they differ only in passing orders that leave the path as
+  /// it is; predict/mode_variants.hpp, mergeCloseModes), before the speed variants. 0 = every
+  /// route and passing order its own mode (the paper).
+  double mode_merge_distance_m = 0.0;
   double lane_match_heading_rad = std::numbers::pi / 4.0;  ///< lane matching heading tolerance
   double lane_match_margin_m = 0.5;            ///< lane matching lateral tolerance beyond the bounds
   std::uint64_t seed = 1;                      ///< results are a pure function of seed and input

@@ -59,4 +59,15 @@ std::vector<AgentMode> longitudinalVariants(const std::vector<AgentMode>& modes,
                                             double start_rate_per_s, double spread_mps2,
                                             unsigned speed_variants = 3);
 
+/// Modes of one agent that follow the same route and stay within distance_m of each other at every
+/// point (they differ only in passing orders that leave the path as it is, e.g. orders about an
+/// agent that binds in neither) are one mode. Greedily in probability order, each mode joins the
+/// most probable kept mode of its route that is within distance_m at every point; probabilities
+/// add, the points are the probability-weighted means (headings by their unit vectors), sigma_m
+/// covers the spread within and between the joined modes, and orders, explanation, variant and
+/// left_map are the most probable member's. Modes with different point times never join.
+/// distance_m <= 0 (the paper): the modes come back as they are. Order of the result: the kept
+/// modes in the order of their most probable member.
+std::vector<AgentMode> mergeCloseModes(const std::vector<AgentMode>& modes, double distance_m);
+
 }  // namespace interplay
