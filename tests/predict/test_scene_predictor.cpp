@@ -13,7 +13,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numbers>
+#include <utility>
 
 using namespace interplay;
 using namespace interplay::kernels;
@@ -167,6 +169,22 @@ void feed(Predictor& p, const std::vector<test::ScriptedAgent>& script, double t
 // them on the seeds where they show and require that some seed of this set shows them: a broken
 // mechanism shows on none.
 constexpr std::uint64_t kYieldSeeds[] = {1, 2, 3, 4, 5, 6};
+
+// The left-turn scene fed to 5 s and predicted 4 s ahead by two predictors of one seed: with
+// `base` and with `base` changed by `change` (the rest of the configuration the same).
+std::pair<ScenePrediction, ScenePrediction> leftTurnWithAndWithout(const std::shared_ptr<const Map>& map,
+                                                                   FilterConfig base,
+                                                                   const std::function<void(FilterConfig&)>& change) {
+  ScenePredictor plain(map, base);
+  change(base);
+  ScenePredictor changed(map, base);
+  const auto scene = leftTurnScene(*map);
+  feed(plain, scene, 5.0);
+  feed(changed, scene, 5.0);
+  PredictOptions o;
+  o.horizon_s = 4.0;
+  return {plain.predict(o), changed.predict(o)};
+}
 
 }  // namespace
 
@@ -359,15 +377,7 @@ TEST(ScenePredictor, ModesExplainEveryStepAndSpanTheSpeedWithVariants) {
     FilterConfig cfg = precise();
     cfg.seed = seed;
     cfg.rollout_from_measurement = true;
-    ScenePredictor plain(map, cfg);
-    cfg.mode_speed_spread_mps2 = 0.4;
-    ScenePredictor spread(map, cfg);
-    const auto scene = leftTurnScene(*map);
-    feed(plain, scene, 5.0);
-    feed(spread, scene, 5.0);
-    PredictOptions o;
-    o.horizon_s = 4.0;
-    const ScenePrediction a = plain.predict(o), b = spread.predict(o);
+    const auto [a, b] = leftTurnWithAndWithout(map, cfg, [](FilterConfig& c) { c.mode_speed_spread_mps2 = 0.4; });
     std::size_t bound_by_other = 0;
     for (const AgentPrediction& ap : a.agents) {
       const AgentPrediction* bp = b.agent(ap.id);
@@ -403,15 +413,7 @@ TEST(ScenePredictor, ModesOfOneRouteThatStayTogetherAreJoined) {
   for (const std::uint64_t seed : kYieldSeeds) {
     FilterConfig cfg = precise();
     cfg.seed = seed;
-    ScenePredictor plain(map, cfg);
-    cfg.mode_merge_distance_m = 1.0;
-    ScenePredictor merged(map, cfg);
-    const auto scene = leftTurnScene(*map);
-    feed(plain, scene, 5.0);
-    feed(merged, scene, 5.0);
-    PredictOptions o;
-    o.horizon_s = 4.0;
-    const ScenePrediction a = plain.predict(o), b = merged.predict(o);
+    const auto [a, b] = leftTurnWithAndWithout(map, cfg, [](FilterConfig& c) { c.mode_merge_distance_m = 1.0; });
     for (const AgentPrediction& ap : a.agents) {
       const AgentPrediction* bp = b.agent(ap.id);
       ASSERT_NE(bp, nullptr);
