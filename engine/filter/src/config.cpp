@@ -450,8 +450,8 @@ FilterConfig preset(std::string_view name) {
   if (name == "fitted") {
     // Fitted by `interplay fit` to the shared INTERACTION training recordings (EP0 000, 005, 006,
     // 007 and FT 001, 005-014; EP0 001 and FT 000 kept out for validation), starting from
-    // `interaction` with blocked resampling, a 5 s maneuver horizon, gap acceptance and five speed
-    // variants (docs/fit_start.json): docs/fit.md has the command,
+    // `interaction` with blocked resampling, a 5 s maneuver horizon, gap acceptance, five speed
+    // variants and modes joined within 0.5 m (docs/fit_start.json): docs/fit.md has the command,
     // docs/fitted_config.json the output, which a test checks equals this preset. The default of
     // `interplay eval`.
     config = preset("interaction");
@@ -463,6 +463,7 @@ FilterConfig preset(std::string_view name) {
     config.standing_start_rate_per_s = 0.2552805899262642;
     config.mode_speed_spread_mps2 = 0.7412038793165847;
     config.mode_speed_variants = 5;
+    config.mode_merge_distance_m = 0.5;
     config.action.idm_min_gap_m = 0.10000000005746072;
     config.action.idm_time_headway_s = 0.00013643601371383327;
     config.action.idm_accel_mps2 = 0.3278133367560524;
