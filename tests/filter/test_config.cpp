@@ -65,6 +65,7 @@ void expectSame(const FilterConfig& a, const FilterConfig& b) {
   EXPECT_EQ(x.accel_min_mps2, y.accel_min_mps2);
   EXPECT_EQ(x.accel_max_mps2, y.accel_max_mps2);
   EXPECT_EQ(x.conflict_time_gap_s, y.conflict_time_gap_s);
+  EXPECT_EQ(x.yield_time_gap_s, y.yield_time_gap_s);
   EXPECT_EQ(x.sigma_accel_mps2, y.sigma_accel_mps2);
   EXPECT_EQ(x.sigma_yaw_rate_rps, y.sigma_yaw_rate_rps);
   EXPECT_EQ(x.lookahead_min_m, y.lookahead_min_m);
@@ -124,6 +125,7 @@ FilterConfig everythingChanged() {
   a.accel_min_mps2 = -6.0;
   a.accel_max_mps2 = 3.0;
   a.conflict_time_gap_s = 1.7;
+  a.yield_time_gap_s = 0.9;
   a.sigma_accel_mps2 = 0.9;
   a.sigma_yaw_rate_rps = 0.07;
   a.lookahead_min_m = 4.0;
@@ -309,7 +311,7 @@ TEST(Config, RoundTripOfAModifiedConfiguration) {
 TEST(Config, ToJsonWritesEveryKey) {
   const nlohmann::json j = nlohmann::json::parse(toJson(FilterConfig{}));
   EXPECT_EQ(j.size(), 1u + 18u + 1u + 3u);  // preset, 18 scalars, action, 3 sigma groups
-  EXPECT_EQ(j.at("action").size(), 27u);
+  EXPECT_EQ(j.at("action").size(), 28u);
   for (const char* group : {"process_noise", "measurement_noise", "initial_noise"}) {
     EXPECT_EQ(j.at(group).size(), 4u) << group;
     for (const char* key : {"x_m", "y_m", "theta_rad", "v_mps"}) EXPECT_TRUE(j.at(group).contains(key));

@@ -135,16 +135,23 @@ TEST(Propagate, TransitionAgreesWithTheScalarReference) {
 
 TEST(Propagate, FittedOptionsAgreeWithTheScalarReference) {
   // The options real drivers need (desired speed relative to the limit, a kept lateral offset, a
-  // sampling mean closer to the upper bound): the kernel and the reference agree on the bounds and
-  // the transition, and each option changes something.
+  // sampling mean closer to the upper bound, a shorter gap where the other has right of way): the
+  // kernel and the reference agree on the bounds and the transition, and each option changes
+  // something.
   Scene sc(128);
   sc.params.action.desired_speed_factor = 1.4;
   sc.params.action.lateral_offset_time_s = 2.0;
   sc.params.action.sampling_sigma_factor = 0.3;
   sc.params.action.lat_accel_max_mps2 = 3.0;
+  sc.params.action.conflict_time_gap_s = 3.0;
+  sc.params.action.yield_time_gap_s = 0.2;
   refreshCurves(sc.tables, sc.params.action);
   Scene plain(128);
-  std::size_t changed_limit = 0, changed_yaw = 0;
+  Scene gap3(128);  // the plain scene with the 3 s gap everywhere: the yield gap alone differs
+  gap3.params.action = sc.params.action;
+  gap3.params.action.yield_time_gap_s = -1.0;
+  refreshCurves(gap3.tables, gap3.params.action);
+  std::size_t changed_limit = 0, changed_yaw = 0, changed_yield = 0;
   for (std::size_t n = 0; n < 128; ++n)
     for (std::size_t i = 0; i < 3; ++i) {
       const ActionBounds fast = actionBounds(sc.store, sc.tables, sc.params, i, n);
@@ -152,9 +159,13 @@ TEST(Propagate, FittedOptionsAgreeWithTheScalarReference) {
       const ActionBounds base = actionBounds(plain.store, plain.tables, plain.params, i, n);
       changed_limit += fast.speed_limit != base.speed_limit;
       changed_yaw += std::abs(fast.lane_keeping_yaw_rate - base.lane_keeping_yaw_rate) > 1e-6;
+      const ActionBounds one_gap = actionBounds(gap3.store, gap3.tables, gap3.params, i, n);
+      expectBoundsEqual(one_gap, test::referenceBounds(gap3.store, gap3.ref, gap3.params, i, n), "one gap, particle " + std::to_string(n));
+      changed_yield += fast.conflict_max != one_gap.conflict_max || fast.conflict_min != one_gap.conflict_min;
     }
   EXPECT_GT(changed_limit, 100u);
   EXPECT_GT(changed_yaw, 100u);
+  EXPECT_GT(changed_yield, 0u) << "the yield gap changes no conflict bound";
   ParticleStore fast(3, 128), slow(3, 128);
   propagate(sc.store, fast, sc.tables, sc.params);
   test::referencePropagate(sc.store, slow, sc.ref, sc.params);

@@ -27,6 +27,10 @@ struct ActionParams {
   double accel_min_mps2 = -8.0;        ///< a_vd^min (not in the paper: a hard braking limit)
   double accel_max_mps2 = 4.0;         ///< a_vd^max (not in the paper)
   double conflict_time_gap_s = 1.0;    ///< minimum time gap kept at a conflict area (not in the paper)
+  /// The time gap at conflict areas where the other agent has right of way (yield lines,
+  /// roundabout entries); conflict_time_gap_s then applies where neither has (an all-way stop).
+  /// Negative: conflict_time_gap_s everywhere (not in the paper).
+  double yield_time_gap_s = -1.0;
   double sigma_accel_mps2 = 1.5;       ///< sigma_a
   /// The filter samples actions around a_max - sampling_sigma_factor * sigma_a (raised to a_min):
   /// 1 is the paper. A fitted value below 1 says that drivers stay closer to the upper bound than
