@@ -367,6 +367,7 @@ constexpr BoundedParam kActionParams[] = {
     {"/action/desired_speed_factor", &kernels::ActionParams::desired_speed_factor, 0.3, 3.0, 1.0},
     {"/action/lat_accel_max_mps2", &kernels::ActionParams::lat_accel_max_mps2, 0.5, 15.0, 2.0},
     {"/action/conflict_time_gap_s", &kernels::ActionParams::conflict_time_gap_s, 0.0, 5.0, 1.0},
+    {"/action/yield_time_gap_s", &kernels::ActionParams::yield_time_gap_s, 0.0, 5.0, 1.0},
     {"/action/sigma_accel_mps2", &kernels::ActionParams::sigma_accel_mps2, 0.05, 5.0, 0.5},
     {"/action/sampling_sigma_factor", &kernels::ActionParams::sampling_sigma_factor, 0.0, 3.0, 1.0},
 };

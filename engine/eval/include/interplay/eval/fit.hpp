@@ -6,7 +6,7 @@
 // first, and every other vehicle's state from the recording. Given those, the action model's
 // influences are deterministic functions of the parameters, and the recorded accelerations and
 // yaw rates have a likelihood under the filter's action distribution N(mu(theta), sigma). The fit:
-//  1. action:   a_d, b_d, T_d, d_d, desired_speed_factor, a_lat, conflict_time_gap, sigma_a and the
+//  1. action:   a_d, b_d, T_d, d_d, desired_speed_factor, a_lat, conflict and yield time gaps, sigma_a and the
 //               sampling factor by maximum likelihood of the recorded accelerations (Nelder-Mead in
 //               log space, standard errors from the Hessian's diagonal);
 //  2. lane keeping: lookahead_time, lookahead_min, lateral_offset_time and sigma_thetadot by
