@@ -72,9 +72,6 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
     const bool listed = tables.related_begin.size() == tables.routes.size() + 1;
     const std::size_t count = listed ? tables.related_begin[q + 1] - tables.related_begin[q] : tables.agents;
     const std::uint8_t* list = listed ? tables.related.data() + tables.related_begin[q] : nullptr;
-    // Where the other has right of way the yield gap applies (a copy made at the first such area).
-    ActionParams yield_params;
-    const ActionParams* yield_ap = ap.yield_time_gap_s >= 0.0 ? nullptr : &ap;
     for (std::size_t e = 0; e < count; ++e) {
       const std::size_t j = listed ? list[e] : e;
       if (j == i || !tables.active[j]) continue;
@@ -98,12 +95,7 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
       for (std::uint32_t c = 0; c < slice.conflict_count; ++c) {
         const ConflictEntry& ce = tables.conflicts[slice.conflict_begin + c];
         if (ce.own_priority) continue;
-        if (ce.other_priority && yield_ap == nullptr) {
-          yield_params = ap;
-          yield_params.conflict_time_gap_s = ap.yield_time_gap_s;
-          yield_ap = &yield_params;
-        }
-        const ActionParams& cap = ce.other_priority ? *yield_ap : ap;
+        const double gap_s = conflictTimeGap(ce.other_priority, ap);
         const double d_exit = ce.own_exit - (s - half);
         const double d_exit_j = ce.other_exit - (sj - half_j);
         if (d_exit <= 0.0) continue;
@@ -117,16 +109,16 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
           const double t_i = std::max(d_entry, 0.0) / std::max(v, 0.1);
           const double t_j = std::max(d_entry_j, 0.0) / std::max(vj, 0.1);
           before = t_i < t_j;
-        } else if (cap.gap_acceptance) {
+        } else if (ap.gap_acceptance) {
           // Yielding means not making the other brake: go first only with a clear gap.
           const double t_i_exit = std::max(d_exit, 0.0) / std::max(v, 0.1);
           const double t_j = std::max(d_entry_j, 0.0) / std::max(vj, 0.1);
-          before = t_i_exit + cap.conflict_time_gap_s < t_j;
+          before = t_i_exit + gap_s < t_j;
         }
         // Once the other has left, only an agent passing after it still keeps the time gap.
-        if (d_exit_j <= 0.0 && (before || d_exit_j <= -vj * cap.conflict_time_gap_s)) continue;
+        if (d_exit_j <= 0.0 && (before || d_exit_j <= -vj * gap_s)) continue;
         if (before) {
-          const double bound = passBeforeBound(v, d_exit, vj, d_entry_j, cap);
+          const double bound = passBeforeBound(v, d_exit, vj, d_entry_j, gap_s, ap);
           if (bound > b.conflict_min) {
             b.conflict_min = bound;
             b.conflict_min_other = static_cast<int>(j);
@@ -134,7 +126,7 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
           }
         } else {
           const double d_stop = std::min(ce.own_stop - front, d_entry);
-          const double bound = passAfterBound(v, d_entry, d_stop, vj, d_exit_j, cap);
+          const double bound = passAfterBound(v, d_entry, d_stop, vj, d_exit_j, gap_s);
           if (bound < b.conflict_max) {
             b.conflict_max = bound;
             b.conflict_max_other = static_cast<int>(j);

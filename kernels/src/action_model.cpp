@@ -96,7 +96,7 @@ double reachSpeedAtDistance(double v, double v_target, double distance_m, const 
 }
 
 double passAfterBound(double v, double d_entry_m, double d_stop_m, double v_other, double d_exit_other_m,
-                      const ActionParams& p) {
+                      double time_gap_s) {
   // Already at or inside the area: the agent is committed, braking now would only block it.
   if (!(d_entry_m > 0.0)) return kInf;
   // The other has left the area (and stopped there, or the gap is over): nothing to wait for.
@@ -115,7 +115,7 @@ double passAfterBound(double v, double d_entry_m, double d_stop_m, double v_othe
   if (!(v_other >= kStandingSpeed_mps)) return stop_bound;
 
   // Negative d_exit_other: the other left recently; the gap runs on from its exit.
-  const double t_clear = d_exit_other_m / v_other + p.conflict_time_gap_s;
+  const double t_clear = d_exit_other_m / v_other + time_gap_s;
   if (!(t_clear > 0.0)) return kInf;
   // a <= 2 (d_entry - v T) / T^2 keeps the agent out of the area until T, provided it is still
   // moving at T, i.e. v + a T >= 0, i.e. d_entry >= v T / 2. Otherwise the formula assumes
@@ -129,10 +129,11 @@ double passAfterBound(double v, double d_entry_m, double d_stop_m, double v_othe
   return std::max(time_bound, stop_bound);
 }
 
-double passBeforeBound(double v, double d_exit_m, double v_other, double d_entry_other_m, const ActionParams& p) {
+double passBeforeBound(double v, double d_exit_m, double v_other, double d_entry_other_m, double time_gap_s,
+                       const ActionParams& p) {
   if (!(d_exit_m > 0.0)) return -kInf;                 // left the area already
   if (!(v_other >= kStandingSpeed_mps)) return -kInf;  // the other is not coming
-  const double t_arrive = d_entry_other_m / v_other - p.conflict_time_gap_s;
+  const double t_arrive = d_entry_other_m / v_other - time_gap_s;
   if (!(t_arrive > 0.0)) return p.accel_max_mps2;  // the gap is lost: hurry as much as possible
 
   const double speed = nonNegative(v);

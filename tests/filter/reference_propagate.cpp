@@ -65,8 +65,8 @@ kernels::ActionBounds referenceBounds(const ParticleStore& in, const ReferenceSc
       for (const ConflictArea& c : rel.conflicts) {
         if (c.priority == ConflictPriority::A) continue;
         // The other (B) has right of way: the yield gap, where one is set.
-        ActionParams cap = ap;
-        if (c.priority == ConflictPriority::B && ap.yield_time_gap_s >= 0.0) cap.conflict_time_gap_s = ap.yield_time_gap_s;
+        const double gap =
+            c.priority == ConflictPriority::B && ap.yield_time_gap_s >= 0.0 ? ap.yield_time_gap_s : ap.conflict_time_gap_s;
         const double d_exit = c.a_exit_s_m - (s - half), d_exit_j = c.b_exit_s_m - (sj - half_j);
         if (d_exit <= 0.0) continue;
         const double d_entry = c.a_entry_s_m - (s + half), d_entry_j = c.b_entry_s_m - (sj + half_j);
@@ -74,15 +74,15 @@ kernels::ActionBounds referenceBounds(const ParticleStore& in, const ReferenceSc
         if (p.maneuvers) before = ((in.maneuver[idx] >> j) & 1u) != 0;
         else if (c.priority == ConflictPriority::B) before = false;
         else before = std::max(d_entry, 0.0) / std::max(v, 0.1) < std::max(d_entry_j, 0.0) / std::max(vj, 0.1);
-        if (d_exit_j <= 0.0 && (before || d_exit_j <= -vj * cap.conflict_time_gap_s)) continue;
+        if (d_exit_j <= 0.0 && (before || d_exit_j <= -vj * gap)) continue;
         if (before) {
-          b.conflict_min = std::max(b.conflict_min, passBeforeBound(v, d_exit, vj, d_entry_j, cap));
+          b.conflict_min = std::max(b.conflict_min, passBeforeBound(v, d_exit, vj, d_entry_j, gap, ap));
         } else {
           double stop = c.a_entry_s_m;
           for (const RouteStop& st : r.stops)
             if (st.s_m <= c.a_entry_s_m + 0.5 && st.s_m >= c.a_entry_s_m - 15.0) stop = std::min(st.s_m, c.a_entry_s_m);
           b.conflict_max = std::min(b.conflict_max,
-                                    passAfterBound(v, d_entry, std::min(stop - s - half, d_entry), vj, d_exit_j, cap));
+                                    passAfterBound(v, d_entry, std::min(stop - s - half, d_entry), vj, d_exit_j, gap));
         }
       }
     }

@@ -91,14 +91,31 @@ double reachSpeedAtDistance(double v, double v_target, double distance_m, const 
 /// agent may always stop at d_stop_m (its yield line or the area's entry, <= d_entry).
 /// d_exit_other <= 0: the other has left; the bound holds until the time gap after its exit is
 /// over (kInf after that, or when it stands beyond the exit).
+/// time_gap_s: conflictTimeGap of the area.
 double passAfterBound(double v, double d_entry_m, double d_stop_m, double v_other, double d_exit_other_m,
-                      const ActionParams& p);
+                      double time_gap_s);
+/// The same with conflict_time_gap_s.
+inline double passAfterBound(double v, double d_entry_m, double d_stop_m, double v_other, double d_exit_other_m,
+                             const ActionParams& p) {
+  return passAfterBound(v, d_entry_m, d_stop_m, v_other, d_exit_other_m, p.conflict_time_gap_s);
+}
 
 /// Lower bound for an agent passing BEFORE another: it must have left the area (d_exit) before the
 /// other (constant speed v_other) reaches its entry d_entry_other minus the time gap. Returns
 /// -kInf when the other is not coming (v_other ~ 0) or the agent has left already; accel_max when
 /// the gap cannot be kept any more.
-double passBeforeBound(double v, double d_exit_m, double v_other, double d_entry_other_m, const ActionParams& p);
+double passBeforeBound(double v, double d_exit_m, double v_other, double d_entry_other_m, double time_gap_s,
+                       const ActionParams& p);
+/// The same with conflict_time_gap_s.
+inline double passBeforeBound(double v, double d_exit_m, double v_other, double d_entry_other_m, const ActionParams& p) {
+  return passBeforeBound(v, d_exit_m, v_other, d_entry_other_m, p.conflict_time_gap_s, p);
+}
+
+/// The time gap kept at a conflict area: yield_time_gap_s where the other agent has right of way
+/// and that gap is set (>= 0), conflict_time_gap_s otherwise.
+inline double conflictTimeGap(bool other_has_priority, const ActionParams& p) {
+  return other_has_priority && p.yield_time_gap_s >= 0.0 ? p.yield_time_gap_s : p.conflict_time_gap_s;
+}
 
 /// Mean acceleration from the combined range: mu = a_max - sigma_a, raised to a_min when that is
 /// below it; when the range is empty (a_min > a_max) the upper bound wins (safety before the
