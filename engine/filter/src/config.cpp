@@ -453,14 +453,14 @@ FilterConfig preset(std::string_view name) {
   if (name == "fitted") {
     // Fitted by `interplay fit` to the shared INTERACTION training recordings (EP0 000, 005, 006,
     // 007 and FT 001, 005-014; EP0 001 and FT 000 kept out for validation), starting from
-    // `interaction` with blocked resampling, a 5 s maneuver horizon, gap acceptance, five speed
+    // `interaction` with blocked resampling, a 2 s maneuver horizon, gap acceptance, five speed
     // variants and modes joined within 0.5 m (docs/fit_start.json): docs/fit.md has the command,
     // docs/fitted_config.json the output, which a test checks equals this preset. The default of
     // `interplay eval`.
     config = preset("interaction");
     config.preset = "fitted";
     config.blocked_resampling = true;
-    config.maneuver_horizon_s = 5.0;
+    config.maneuver_horizon_s = 2.0;
     config.action.gap_acceptance = true;
     config.action.yield_time_gap_s = 1.920506299924435e-06;
     config.likelihood_power = 1.0;
