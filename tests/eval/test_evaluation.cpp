@@ -291,5 +291,33 @@ TEST(Evaluate, EndToEndOnASliceOfEp0) {
   }
 }
 
+TEST(Evaluate, TheFittedTwoSecondManeuverHorizonShrinksTheBlocksAtTheAllWayStop) {
+  // At EP0's all-way stop every approaching vehicle reaches every conflict within 5 s, so with a
+  // 5 s horizon everyone negotiates with everyone and the blocks of blocked resampling grow; the
+  // fitted preset's 2 s keeps them small and their ESS up (docs/model.md, maneuver horizon).
+  INTERPLAY_REQUIRE_SHARED_DATA();
+  auto map = std::make_shared<const Map>(loadMap(test::sharedData("interaction/maps/original/DR_USA_Intersection_EP0.osm")));
+  const TrackFile f =
+      sliceTracks(readTrackCsv(test::sharedData("interaction/tracks/DR_USA_Intersection_EP0/vehicle_tracks_001.csv")), 90.0);
+  EvalOptions two;
+  two.filter = preset("fitted");
+  two.filter.threads = 1;
+  two.models = {"interactive"};
+  two.max_combinations = 8;
+  ASSERT_EQ(two.filter.maneuver_horizon_s, 2.0);
+  EvalOptions five = two;
+  five.filter.maneuver_horizon_s = 5.0;
+  const EvalReport a = evaluate(map, {f}, two), b = evaluate(map, {f}, five);
+  const ModelReport &m2 = a.models[0], &m5 = b.models[0];
+  ASSERT_GT(m2.largest_block_agents.n, 100u);
+  EXPECT_LT(m2.largest_block_agents.mean().value(), m5.largest_block_agents.mean().value() - 0.3);
+  EXPECT_LT(m2.ess_below_tenth.mean().value(), m5.ess_below_tenth.mean().value());
+  EXPECT_GT(m2.ess_fraction.mean().value(), m5.ess_fraction.mean().value());
+  std::printf("EP0 001, first 90 s: largest block %.2f / %.2f agents, smallest-block ESS below N/10 in %.3f / %.3f of "
+              "updates (2 s / 5 s horizon)\n",
+              m2.largest_block_agents.mean().value(), m5.largest_block_agents.mean().value(),
+              m2.ess_below_tenth.mean().value(), m5.ess_below_tenth.mean().value());
+}
+
 }  // namespace
 }  // namespace interplay
