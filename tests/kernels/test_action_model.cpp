@@ -12,6 +12,8 @@ namespace {
 // Table II values (and the defaults of ActionParams): d_d 2, T_d 0.1, a_d 0.7, b_d -0.5, delta 4,
 // a_lat 2, dT 0.2.
 const ActionParams kPaper{};
+/// The paper configuration's conflict time gap, the gap the conflict bounds are checked with.
+const double kGap = kPaper.conflict_time_gap_s;
 
 // --- independent simulators for the properties the bounds promise -----------------------------
 
@@ -214,7 +216,7 @@ TEST(ActionModel, PassAfterKeepsTheTimeGap) {
         Case{3.0, 1.0, 1.0, 0.5, 4.0}}) {
     SCOPED_TRACE(testing::Message() << "v " << c.v << " entry " << c.d_entry << " stop " << c.d_stop << " v_other "
                                     << c.v_other << " exit_other " << c.d_exit_other);
-    const double a = passAfterBound(c.v, c.d_entry, c.d_stop, c.v_other, c.d_exit_other, kPaper);
+    const double a = passAfterBound(c.v, c.d_entry, c.d_stop, c.v_other, c.d_exit_other, kGap);
     ASSERT_TRUE(std::isfinite(a));
     const double t_clear = c.d_exit_other / c.v_other + kPaper.conflict_time_gap_s;
     // Entering means passing the entry; stopping exactly at it (d_stop = d_entry) does not count.
@@ -231,33 +233,33 @@ TEST(ActionModel, PassAfterKeepsTheTimeGap) {
 
 TEST(ActionModel, PassAfterByHand) {
   // T = 20 / 10 + 1 = 3 s; 10 m/s covers exactly the 30 m to the entry in 3 s: bound 0.
-  EXPECT_NEAR(passAfterBound(10.0, 30.0, 28.0, 10.0, 20.0, kPaper), 0.0, 1e-12);
+  EXPECT_NEAR(passAfterBound(10.0, 30.0, 28.0, 10.0, 20.0, kGap), 0.0, 1e-12);
   // T = 10 / 10 + 1 = 2 s for 50 m from 5 m/s: a <= 2 (50 - 10) / 4 = 20.
-  EXPECT_DOUBLE_EQ(passAfterBound(5.0, 50.0, 50.0, 10.0, 10.0, kPaper), 20.0);
+  EXPECT_DOUBLE_EQ(passAfterBound(5.0, 50.0, 50.0, 10.0, 10.0, kGap), 20.0);
   // T = 40 / 5 + 1 = 9 s, but the entry is 10 m ahead at 10 m/s (10 < v T / 2 = 45): slowing down
   // does not suffice, the agent stops at its yield line 8 m ahead: -100 / 16.
-  EXPECT_DOUBLE_EQ(passAfterBound(10.0, 10.0, 8.0, 5.0, 40.0, kPaper), -6.25);
+  EXPECT_DOUBLE_EQ(passAfterBound(10.0, 10.0, 8.0, 5.0, 40.0, kGap), -6.25);
 }
 
 TEST(ActionModel, PassAfterDegenerateCases) {
   // The other stands inside or before the area and will not clear it: stop at the yield line.
-  EXPECT_DOUBLE_EQ(passAfterBound(10.0, 30.0, 25.0, 0.05, 5.0, kPaper), -2.0);
-  EXPECT_DOUBLE_EQ(passAfterBound(10.0, 30.0, 25.0, 0.0, 5.0, kPaper), -2.0);
+  EXPECT_DOUBLE_EQ(passAfterBound(10.0, 30.0, 25.0, 0.05, 5.0, kGap), -2.0);
+  EXPECT_DOUBLE_EQ(passAfterBound(10.0, 30.0, 25.0, 0.0, 5.0, kGap), -2.0);
   // ... and a standing agent stays.
-  EXPECT_DOUBLE_EQ(passAfterBound(0.0, 30.0, 25.0, 0.0, 5.0, kPaper), 0.0);
+  EXPECT_DOUBLE_EQ(passAfterBound(0.0, 30.0, 25.0, 0.0, 5.0, kGap), 0.0);
   // The other has just left the area: the time gap (1 s) still runs from its exit ...
-  EXPECT_DOUBLE_EQ(passAfterBound(10.0, 30.0, 25.0, 10.0, 0.0, kPaper), 2.0 * (30.0 - 10.0 * 1.0) / 1.0);
-  EXPECT_NEAR(passAfterBound(10.0, 30.0, 25.0, 10.0, -3.0, kPaper), 2.0 * (30.0 - 10.0 * 0.7) / 0.49, 1e-9);
+  EXPECT_DOUBLE_EQ(passAfterBound(10.0, 30.0, 25.0, 10.0, 0.0, kGap), 2.0 * (30.0 - 10.0 * 1.0) / 1.0);
+  EXPECT_NEAR(passAfterBound(10.0, 30.0, 25.0, 10.0, -3.0, kGap), 2.0 * (30.0 - 10.0 * 0.7) / 0.49, 1e-9);
   // ... and once it is over, or the other stands beyond the exit, there is no bound.
-  EXPECT_EQ(passAfterBound(10.0, 30.0, 25.0, 10.0, -11.0, kPaper), kInf);
-  EXPECT_EQ(passAfterBound(10.0, 30.0, 25.0, 0.0, -3.0, kPaper), kInf);
+  EXPECT_EQ(passAfterBound(10.0, 30.0, 25.0, 10.0, -11.0, kGap), kInf);
+  EXPECT_EQ(passAfterBound(10.0, 30.0, 25.0, 0.0, -3.0, kGap), kInf);
   // The agent is at or past the entry: committed, no bound.
-  EXPECT_EQ(passAfterBound(10.0, 0.0, 0.0, 10.0, 20.0, kPaper), kInf);
-  EXPECT_EQ(passAfterBound(10.0, -1.0, -3.0, 10.0, 20.0, kPaper), kInf);
+  EXPECT_EQ(passAfterBound(10.0, 0.0, 0.0, 10.0, 20.0, kGap), kInf);
+  EXPECT_EQ(passAfterBound(10.0, -1.0, -3.0, 10.0, 20.0, kGap), kInf);
   // Past the yield line but not yet in the area: the entry is the last place to stop.
-  EXPECT_DOUBLE_EQ(passAfterBound(4.0, 2.0, -1.0, 0.0, 10.0, kPaper), -4.0);
+  EXPECT_DOUBLE_EQ(passAfterBound(4.0, 2.0, -1.0, 0.0, 10.0, kGap), -4.0);
   // A yield line given beyond the entry is clamped to the entry.
-  EXPECT_DOUBLE_EQ(passAfterBound(4.0, 2.0, 5.0, 0.0, 10.0, kPaper), -4.0);
+  EXPECT_DOUBLE_EQ(passAfterBound(4.0, 2.0, 5.0, 0.0, 10.0, kGap), -4.0);
 }
 
 TEST(ActionModel, PassBeforeLeavesInTime) {
@@ -268,7 +270,7 @@ TEST(ActionModel, PassBeforeLeavesInTime) {
                        Case{12.0, 30.0, 15.0, 100.0}, Case{2.0, 4.0, 6.0, 20.0}}) {
     SCOPED_TRACE(testing::Message() << "v " << c.v << " exit " << c.d_exit << " v_other " << c.v_other
                                     << " entry_other " << c.d_entry_other);
-    const double a = passBeforeBound(c.v, c.d_exit, c.v_other, c.d_entry_other, kPaper);
+    const double a = passBeforeBound(c.v, c.d_exit, c.v_other, c.d_entry_other, kGap, kPaper);
     ASSERT_TRUE(std::isfinite(a));
     ASSERT_LT(a, kPaper.accel_max_mps2);
     const double t_arrive = c.d_entry_other / c.v_other - kPaper.conflict_time_gap_s;
@@ -281,22 +283,22 @@ TEST(ActionModel, PassBeforeLeavesInTime) {
 
 TEST(ActionModel, PassBeforeByHand) {
   // T' = 40 / 10 - 1 = 3 s to leave 20 m ahead from 10 m/s: a >= 2 (20 - 30) / 9 = -20/9.
-  EXPECT_DOUBLE_EQ(passBeforeBound(10.0, 20.0, 10.0, 40.0, kPaper), -20.0 / 9.0);
+  EXPECT_DOUBLE_EQ(passBeforeBound(10.0, 20.0, 10.0, 40.0, kGap, kPaper), -20.0 / 9.0);
   // Exit 5 m ahead: even a stop lies beyond the exit; only "do not stop inside": -100 / 10.
-  EXPECT_DOUBLE_EQ(passBeforeBound(10.0, 5.0, 10.0, 40.0, kPaper), -10.0);
+  EXPECT_DOUBLE_EQ(passBeforeBound(10.0, 5.0, 10.0, 40.0, kGap, kPaper), -10.0);
 }
 
 TEST(ActionModel, PassBeforeDegenerateCases) {
   // The other is not coming, or the agent has left the area: no bound.
-  EXPECT_EQ(passBeforeBound(10.0, 20.0, 0.05, 40.0, kPaper), -kInf);
-  EXPECT_EQ(passBeforeBound(10.0, 20.0, 0.0, 40.0, kPaper), -kInf);
-  EXPECT_EQ(passBeforeBound(10.0, 0.0, 10.0, 40.0, kPaper), -kInf);
-  EXPECT_EQ(passBeforeBound(10.0, -2.0, 10.0, 40.0, kPaper), -kInf);
+  EXPECT_EQ(passBeforeBound(10.0, 20.0, 0.05, 40.0, kGap, kPaper), -kInf);
+  EXPECT_EQ(passBeforeBound(10.0, 20.0, 0.0, 40.0, kGap, kPaper), -kInf);
+  EXPECT_EQ(passBeforeBound(10.0, 0.0, 10.0, 40.0, kGap, kPaper), -kInf);
+  EXPECT_EQ(passBeforeBound(10.0, -2.0, 10.0, 40.0, kGap, kPaper), -kInf);
   // The gap is lost already (T' = 5 / 10 - 1 < 0, or the other is inside): full acceleration.
-  EXPECT_EQ(passBeforeBound(10.0, 20.0, 10.0, 5.0, kPaper), kPaper.accel_max_mps2);
-  EXPECT_EQ(passBeforeBound(10.0, 20.0, 10.0, -1.0, kPaper), kPaper.accel_max_mps2);
+  EXPECT_EQ(passBeforeBound(10.0, 20.0, 10.0, 5.0, kGap, kPaper), kPaper.accel_max_mps2);
+  EXPECT_EQ(passBeforeBound(10.0, 20.0, 10.0, -1.0, kGap, kPaper), kPaper.accel_max_mps2);
   // More than the vehicle can do (from standstill, 20 m in 2 s needs 10 m/s^2): accel_max.
-  EXPECT_EQ(passBeforeBound(0.0, 20.0, 10.0, 30.0, kPaper), kPaper.accel_max_mps2);
+  EXPECT_EQ(passBeforeBound(0.0, 20.0, 10.0, 30.0, kGap, kPaper), kPaper.accel_max_mps2);
 }
 
 // --- combination and kinematics ------------------------------------------------------------------

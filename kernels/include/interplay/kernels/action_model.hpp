@@ -94,11 +94,6 @@ double reachSpeedAtDistance(double v, double v_target, double distance_m, const 
 /// time_gap_s: conflictTimeGap of the area.
 double passAfterBound(double v, double d_entry_m, double d_stop_m, double v_other, double d_exit_other_m,
                       double time_gap_s);
-/// The same with conflict_time_gap_s.
-inline double passAfterBound(double v, double d_entry_m, double d_stop_m, double v_other, double d_exit_other_m,
-                             const ActionParams& p) {
-  return passAfterBound(v, d_entry_m, d_stop_m, v_other, d_exit_other_m, p.conflict_time_gap_s);
-}
 
 /// Lower bound for an agent passing BEFORE another: it must have left the area (d_exit) before the
 /// other (constant speed v_other) reaches its entry d_entry_other minus the time gap. Returns
@@ -106,10 +101,6 @@ inline double passAfterBound(double v, double d_entry_m, double d_stop_m, double
 /// the gap cannot be kept any more.
 double passBeforeBound(double v, double d_exit_m, double v_other, double d_entry_other_m, double time_gap_s,
                        const ActionParams& p);
-/// The same with conflict_time_gap_s.
-inline double passBeforeBound(double v, double d_exit_m, double v_other, double d_entry_other_m, const ActionParams& p) {
-  return passBeforeBound(v, d_exit_m, v_other, d_entry_other_m, p.conflict_time_gap_s, p);
-}
 
 /// The time gap kept at a conflict area: yield_time_gap_s where the other agent has right of way
 /// and that gap is set (>= 0), conflict_time_gap_s otherwise.
