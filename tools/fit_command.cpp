@@ -10,6 +10,7 @@
 #include <oneapi/tbb/global_control.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -48,6 +49,13 @@ CLI::App* addFitCommand(CLI::App& app, FitCommand& cmd) {
       ->check(CLI::NonNegativeNumber);
   fit->add_option("--likelihood-powers", cmd.powers, "Tempering grid (default 1,0.3,0.1,0.03,0.01)")->delimiter(',');
   fit->add_flag("--no-tempering", cmd.no_tempering, "Keep the starting likelihood power (no filter replays)");
+  fit->add_option("--replay-grid", cmd.replay_grids,
+                  "KEY=V1,V2,...: after the likelihood stages, set the configuration key (a JSON pointer such as\n"
+                  "/action/idm_time_headway_s) to the value among its fitted one and V1, V2, ... whose filter replays\n"
+                  "(--filter-duration of every file) have the lowest mean ML-FDE at 3 s (repeatable: one key after the\n"
+                  "other, before the tempering)")
+      ->take_all()
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   fit->add_option("--max-evaluations", cmd.max_evaluations, "Objective evaluations per Nelder-Mead stage (default 400)")
       ->check(CLI::PositiveNumber);
   fit->add_option("--threads", cmd.threads, "Worker threads (default 0 = all cores); the result does not depend on it")
@@ -88,6 +96,28 @@ std::vector<FitCommand::Group> fitGroupsFromArgs(int argc, const char* const* ar
   return groups;
 }
 
+ReplayGrid parseReplayGrid(const std::string& text) {
+  const std::string what = "--replay-grid " + text + ": ";
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0) throw InputError(what + "expected KEY=V1,V2,... (e.g. /action/idm_time_headway_s=0.5,1,2)");
+  ReplayGrid g;
+  g.key = text.substr(0, eq);
+  std::stringstream list(text.substr(eq + 1));
+  for (std::string v; std::getline(list, v, ',');) {
+    std::size_t used = 0;
+    double x = 0.0;
+    try {
+      x = std::stod(v, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (v.empty() || used != v.size() || !std::isfinite(x)) throw InputError(what + "'" + v + "' is not a number");
+    g.values.push_back(x);
+  }
+  if (g.values.empty()) throw InputError(what + "no values after '='");
+  return g;
+}
+
 int runFit(const FitCommand& cmd) {
   if (cmd.map_pending) throw InputError("fit: --tracks before any --map (give --map first; each --map starts a group)");
   std::vector<FitCommand::Group> groups = cmd.groups;
@@ -122,6 +152,9 @@ int runFit(const FitCommand& cmd) {
   options.likelihood_powers = cmd.no_tempering ? std::vector<double>{} : cmd.powers;
   for (double p : options.likelihood_powers)
     if (!(p > 0.0 && p <= 1.0)) throw InputError("--likelihood-powers: " + std::to_string(p) + " is not in (0, 1]");
+  for (const std::string& g : cmd.replay_grids) options.replay_grids.push_back(parseReplayGrid(g));
+  for (const ReplayGrid& g : options.replay_grids)
+    for (double v : g.values) (void)fit_detail::withConfigValue(options.start, g.key, v);
   std::optional<tbb::global_control> limit;
   if (cmd.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(cmd.threads));
   options.start.threads = static_cast<unsigned>(cmd.threads);

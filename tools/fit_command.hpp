@@ -1,5 +1,7 @@
 #pragma once
 // `interplay fit`: the model's parameters estimated from recordings (interplay/eval/fit.hpp).
+#include "interplay/eval/fit.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <string>
@@ -23,6 +25,7 @@ struct FitCommand {
   double filter_duration_s = 60.0;
   std::vector<double> powers{1.0, 0.3, 0.1, 0.03, 0.01};
   bool no_tempering = false;
+  std::vector<std::string> replay_grids;  // KEY=V1,V2,... (stage 6), in order
   std::size_t max_evaluations = 400;
   int threads = 0;
   bool force = false;
@@ -38,5 +41,8 @@ std::vector<FitCommand::Group> fitGroupsFromArgs(int argc, const char* const* ar
 
 CLI::App* addFitCommand(CLI::App& app, FitCommand& cmd);
 int runFit(const FitCommand& cmd);
+
+/// Parses one --replay-grid value, KEY=V1,V2,...; InputError naming the value when it is not that.
+ReplayGrid parseReplayGrid(const std::string& text);
 
 }  // namespace interplay::cli

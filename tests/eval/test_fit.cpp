@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <condition_variable>
@@ -41,8 +42,9 @@ namespace {
 
 // Vehicles on the built-in intersection's eastbound main road (lanes 41, 142, 22), each entering
 // 12 s after the previous one (never close enough to follow), driving by the IDM free-road law
-// towards factor * the speed limit with acceleration a_d, 10 Hz like INTERACTION.
-TrackFile idmRecording(const Map& map, double a_d, double factor, int vehicles, const std::string& name) {
+// towards factor * the speed limit with acceleration a_d, 10 Hz like INTERACTION; vehicle k starts
+// at 3 + k m/s, or at that desired speed when `cruising`.
+TrackFile idmRecording(const Map& map, double a_d, double factor, int vehicles, const std::string& name, bool cruising = false) {
   std::vector<LaneIndex> lanes;
   for (LaneId id : {41, 142, 22}) lanes.push_back(*map.find(id));
   const Route route = makeRoute(map, lanes);
@@ -50,7 +52,7 @@ TrackFile idmRecording(const Map& map, double a_d, double factor, int vehicles, 
   std::ostringstream csv;
   csv << "track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n";
   for (int k = 0; k < vehicles; ++k) {
-    double s = 5.0, v = 3.0 + k;
+    double s = 5.0, v = cruising ? v_lim : 3.0 + k;
     const int first = 1 + 120 * k;
     for (int f = first; s < route.length() - 5.0; ++f) {
       const Vec2 p = route.path.pointAt(s);
@@ -136,6 +138,65 @@ TEST(Fit, StandingVehiclesGiveTheStartRate) {
   std::istringstream in(csv.str());
   const FitReport r = fitModel({{map, parseTrackCsv(in, "standing.csv")}}, quickOptions());
   EXPECT_NEAR(r.config.standing_start_rate_per_s, 1.0 / 10.0, 0.02);
+}
+
+TEST(Fit, AReplayGridTakesTheValueWhoseReplaysPredictBest) {
+  // Drivers cruise at 0.8 x the limit. The action stage gets one evaluation, so the desired speed
+  // factor stays at the start's 1 and the sampling offset at its range's guess, 1 sigma_a
+  // (0.75 m/s^2 after the fit). The model's mean action sits that offset below the free-road law,
+  // so it cruises where a_d (1 - (v / v0)^4) = 0.75 m/s^2: v = 0.707 v0, and the factor that
+  // predicts 0.8 x the limit is 0.8 / 0.707 = 1.13, not the drivers' 0.8.
+  const auto map = std::make_shared<const Map>(loadBuiltinMap("intersection4"));
+  FitOptions o = quickOptions();
+  o.max_evaluations = 1;
+  o.start.action.desired_speed_factor = 1.0;
+  o.start.action.idm_accel_mps2 = 1.0;
+  o.start.particles = 200;
+  o.start.threads = 1;
+  o.filter_duration_s = 0.0;
+  o.replay_grids = {{"/action/desired_speed_factor", {2.0, 0.8, 1.0, 1.13}}};
+  const FitReport r = fitModel({{map, idmRecording(*map, 1.0, 0.8, 3, "cruising.csv", true)}}, o);
+  ASSERT_EQ(r.grid.size(), 4u);  // the current value (1) once, first, then 2, 0.8 and 1.13
+  EXPECT_TRUE(r.grid[0].current);
+  EXPECT_EQ(r.grid[0].value, 1.0);
+  EXPECT_EQ(r.grid[1].value, 2.0);
+  EXPECT_EQ(r.grid[2].value, 0.8);
+  EXPECT_EQ(r.grid[3].value, 1.13);
+  for (const GridScore& g : r.grid) {
+    EXPECT_EQ(g.key, "/action/desired_speed_factor");
+    EXPECT_GT(g.predictions_3s, 30u);  // three vehicles, once a second
+  }
+  EXPECT_LT(r.grid[3].ml_fde_3s, 0.2);
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_GT(r.grid[k].ml_fde_3s, 2.0 * r.grid[3].ml_fde_3s) << r.grid[k].value;
+  EXPECT_EQ(r.config.action.desired_speed_factor, 1.13);
+  const auto stage = std::find_if(r.stages.begin(), r.stages.end(), [](const FitStage& s) { return s.name == "replay grid"; });
+  ASSERT_NE(stage, r.stages.end());
+  ASSERT_EQ(stage->parameters.size(), 1u);
+  EXPECT_EQ(stage->parameters[0].before, 1.0);
+  EXPECT_EQ(stage->parameters[0].value, 1.13);
+  EXPECT_NE(fitReportText(r).find("replay grid /action/desired_speed_factor"), std::string::npos);
+  EXPECT_NE(fitReportJson(r).find("\"grid\""), std::string::npos);
+}
+
+TEST(Fit, AReplayGridOnAKeyThatIsNoRealNumberIsAClearError) {
+  const auto map = std::make_shared<const Map>(loadBuiltinMap("intersection4"));
+  const FitFile file{map, idmRecording(*map, 1.0, 0.8, 1, "one.csv")};
+  for (const std::string key : {"/action/no_such_key", "/particles", "/maneuvers", "action/dt_s", "/action/dt_s/x"}) {
+    FitOptions o = quickOptions();
+    o.replay_grids = {{key, {1.0}}};
+    try {
+      (void)fitModel({file}, o);
+      ADD_FAILURE() << key << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
+  // A value the configuration does not allow fails through its validation, before any stage.
+  FitOptions o = quickOptions();
+  o.replay_grids = {{"/action/sigma_accel_mps2", {-1.0}}};
+  EXPECT_THROW((void)fitModel({file}, o), InputError);
+  EXPECT_EQ(fit_detail::configValue(preset("fitted"), "/action/idm_time_headway_s"), preset("fitted").action.idm_time_headway_s);
+  EXPECT_EQ(fit_detail::withConfigValue(preset("fitted"), "/action/idm_time_headway_s", 1.5).action.idm_time_headway_s, 1.5);
 }
 
 TEST(Fit, TooFewSamplesIsAClearError) {

@@ -138,6 +138,19 @@ check "fit kept the existing file" cmp -s "$tmp/fitted.json" "$tmp/fitted.before
 check "fit: --tracks before --map is an error" grep -q "before any --map" "$tmp/err.txt"
 "$bin" fit --map builtin:intersection4 --tracks "$tmp/missing.csv" --out "$tmp/y.json" > /dev/null 2> "$tmp/err.txt"
 check "fit: a missing track file is named" grep -q "missing.csv" "$tmp/err.txt"
+"$bin" fit --map builtin:intersection4 --tracks "$tmp/scene.csv" --no-tempering --max-evaluations 30 --no-progress \
+  --replay-grid /action/idm_time_headway_s=2 --filter-duration 10 --out "$tmp/grid.json" --report "$tmp/grid_report.json" \
+  > "$tmp/fit.txt" 2> "$tmp/err.txt"
+check "fit --replay-grid exits 0" test $? -eq 0
+check "fit --replay-grid reports its replays" grep -q '"grid"' "$tmp/grid_report.json"
+check "fit --replay-grid prints its table" grep -q "replay grid /action/idm_time_headway_s" "$tmp/fit.txt"
+"$bin" fit --map builtin:intersection4 --tracks "$tmp/scene.csv" --replay-grid /action/no_such=1 --out "$tmp/z.json" \
+  > /dev/null 2> "$tmp/err.txt"
+check "fit: a --replay-grid key that is none is named" grep -q "/action/no_such" "$tmp/err.txt"
+check "fit: a bad --replay-grid writes nothing" test ! -e "$tmp/z.json"
+"$bin" fit --map builtin:intersection4 --tracks "$tmp/scene.csv" --replay-grid /action/idm_time_headway_s=1,x \
+  --out "$tmp/z.json" > /dev/null 2> "$tmp/err.txt"
+check "fit: a --replay-grid value that is no number is named" grep -q "'x' is not a number" "$tmp/err.txt"
 
 echo "cli: $passes passed, $failures failed"
 test "$failures" -eq 0

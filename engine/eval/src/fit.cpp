@@ -105,6 +105,36 @@ std::vector<double> sumRowsInFileOrder(const std::vector<double>& rows, std::siz
   return out;
 }
 
+namespace {
+
+nlohmann::json::json_pointer configPointer(const nlohmann::json& j, const std::string& key) {
+  const std::string what = "replay grid: '" + key + "' is not a real-valued key of the configuration";
+  if (key.empty() || key.front() != '/') throw InputError(what + " (keys start with '/', e.g. /action/idm_time_headway_s)");
+  try {
+    nlohmann::json::json_pointer ptr(key);
+    if (!j.contains(ptr) || !j.at(ptr).is_number_float()) throw InputError(what);
+    return ptr;
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(what);
+  }
+}
+
+}  // namespace
+
+double configValue(const FilterConfig& config, const std::string& key) {
+  const nlohmann::json j = nlohmann::json::parse(toJson(config));
+  return j.at(configPointer(j, key)).get<double>();
+}
+
+FilterConfig withConfigValue(const FilterConfig& config, const std::string& key, double value) {
+  nlohmann::json j = nlohmann::json::parse(toJson(config));
+  if (!std::isfinite(value)) throw InputError("replay grid: " + key + " = " + std::to_string(value) + " is not a finite number");
+  j[configPointer(j, key)] = value;
+  FilterConfig out = parseFilterConfig(j.dump(), "replay grid " + key);
+  validate(out);
+  return out;
+}
+
 }  // namespace fit_detail
 
 namespace {
@@ -464,12 +494,46 @@ FitStage likelihoodStage(const std::string& name, const kernels::ActionParams& s
   return st;
 }
 
+// The interactive model's filter replay of every file (the first filter_duration_s of each, or all)
+// with `cfg`: route KL and ML-FDE at 1, 3 and 5 s over all files, each file replayed on its own (the
+// parts of an evaluation) and the sums added in file order.
+ReplayScore replayScore(const std::vector<FitFile>& files, const FileSums& sums, const FilterConfig& cfg, const FitOptions& options) {
+  std::vector<std::vector<double>> per_file(files.size());
+  for (std::size_t f = 0; f < files.size(); ++f) {
+    EvalOptions eo;
+    eo.models = {"interactive"};
+    eo.horizons_s = {1.0, 3.0, 5.0};
+    eo.filter = cfg;
+    eo.max_combinations = 64;
+    const TrackFile tf = options.filter_duration_s > 0.0 ? sliceTracks(files[f].tracks, options.filter_duration_s) : files[f].tracks;
+    const EvalReport er = evaluateFile(files[f].map, tf, eo, sums.index[f]);
+    const MetricSet& m = er.models.front().all;
+    per_file[f] = {m.route_kl.sum, static_cast<double>(m.route_kl.n)};
+    for (std::size_t h = 0; h < 3; ++h) {
+      per_file[f].push_back(m.ml_fde[h].sum);
+      per_file[f].push_back(static_cast<double>(m.ml_fde[h].n));
+    }
+  }
+  const std::vector<double> tot = sums(per_file, 8);
+  const auto mean = [](double sum, double n) { return n > 0.0 ? sum / n : std::nan(""); };
+  ReplayScore score;
+  score.route_kl = mean(tot[0], tot[1]);
+  score.ml_fde_1s = mean(tot[2], tot[3]);
+  score.ml_fde_3s = mean(tot[4], tot[5]);
+  score.ml_fde_5s = mean(tot[6], tot[7]);
+  score.samples = static_cast<std::size_t>(tot[1]);
+  score.predictions_3s = static_cast<std::size_t>(tot[5]);
+  return score;
+}
+
 }  // namespace
 
 FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options) {
   FitReport report;
   FilterConfig cfg = options.start;
   validate(cfg);
+  for (const ReplayGrid& g : options.replay_grids)  // bad keys or values fail before the long stages
+    for (double v : g.values) (void)fit_detail::withConfigValue(cfg, g.key, v);
   const auto progress = [&](const std::string& stage, double f) {
     if (options.progress) options.progress(stage, f);
   };
@@ -672,40 +736,49 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
     report.stages.push_back(std::move(st));
   }
 
-  // --- 6. tempering by the route log score of filter replays.
+  // --- 6. replay grids: a parameter chosen by the ML-FDE at 3 s of filter replays.
+  for (const ReplayGrid& g : options.replay_grids) {
+    const double current = fit_detail::configValue(cfg, g.key);
+    std::vector<double> values{current};
+    for (double v : g.values)
+      if (v != current) values.push_back(v);
+    double best = std::numeric_limits<double>::infinity(), best_value = current;
+    for (std::size_t k = 0; k < values.size(); ++k) {
+      GridScore score;
+      static_cast<ReplayScore&>(score) = replayScore(files, sums, fit_detail::withConfigValue(cfg, g.key, values[k]), options);
+      score.key = g.key;
+      score.value = values[k];
+      score.current = k == 0;
+      report.grid.push_back(score);
+      if (score.ml_fde_3s < best) {  // ties keep the earlier value: the current one first
+        best = score.ml_fde_3s;
+        best_value = values[k];
+      }
+      progress("replay grid " + g.key, static_cast<double>(k + 1) / static_cast<double>(values.size()));
+    }
+    FitStage st;
+    st.name = "replay grid";
+    st.samples = report.grid.back().predictions_3s;
+    st.parameters.push_back({g.key, current, best_value, std::nan("")});
+    st.note = "chosen by the mean ML-FDE at 3 s of filter replays (lower is better), everything else kept; see grid";
+    cfg = fit_detail::withConfigValue(cfg, g.key, best_value);
+    report.stages.push_back(std::move(st));
+  }
+
+  // --- 7. tempering by the route log score of filter replays.
   if (!options.likelihood_powers.empty()) {
     double best = std::numeric_limits<double>::infinity();
     double best_power = cfg.likelihood_power;
     for (std::size_t g = 0; g < options.likelihood_powers.size(); ++g) {
-      const double power = options.likelihood_powers[g];
+      FilterConfig tempered = cfg;
+      tempered.likelihood_power = options.likelihood_powers[g];
       PowerScore score;
-      score.power = power;
-      // Every file replayed on its own (the parts of an evaluation), summed in file order.
-      std::vector<std::vector<double>> per_file(files.size());
-      for (std::size_t f = 0; f < files.size(); ++f) {
-        EvalOptions eo;
-        eo.models = {"interactive"};
-        eo.horizons_s = {1.0, 3.0};
-        eo.filter = cfg;
-        eo.filter.likelihood_power = power;
-        eo.max_combinations = 64;
-        const TrackFile tf = options.filter_duration_s > 0.0 ? sliceTracks(files[f].tracks, options.filter_duration_s) : files[f].tracks;
-        const EvalReport er = evaluateFile(files[f].map, tf, eo, sums.index[f]);
-        const MetricSet& m = er.models.front().all;
-        per_file[f] = {m.route_kl.sum, static_cast<double>(m.route_kl.n), m.ml_fde[0].sum, static_cast<double>(m.ml_fde[0].n),
-                       m.ml_fde[1].sum, static_cast<double>(m.ml_fde[1].n)};
-      }
-      const std::vector<double> tot = sums(per_file, 6);
-      const double kl_sum = tot[0], f1 = tot[2], f3 = tot[4];
-      const auto kl_n = static_cast<std::size_t>(tot[1]), f1_n = static_cast<std::size_t>(tot[3]), f3_n = static_cast<std::size_t>(tot[5]);
-      score.route_kl = kl_n > 0 ? kl_sum / static_cast<double>(kl_n) : std::nan("");
-      score.ml_fde_1s = f1_n > 0 ? f1 / static_cast<double>(f1_n) : std::nan("");
-      score.ml_fde_3s = f3_n > 0 ? f3 / static_cast<double>(f3_n) : std::nan("");
-      score.samples = kl_n;
+      static_cast<ReplayScore&>(score) = replayScore(files, sums, tempered, options);
+      score.power = tempered.likelihood_power;
       report.powers.push_back(score);
       if (score.route_kl < best) {
         best = score.route_kl;
-        best_power = power;
+        best_power = score.power;
       }
       progress("tempering", static_cast<double>(g + 1) / static_cast<double>(options.likelihood_powers.size()));
     }
@@ -751,7 +824,13 @@ std::string fitReportJson(const FitReport& r, int indent) {
   j["powers"] = json::array();
   for (const PowerScore& p : r.powers)
     j["powers"].push_back({{"power", p.power}, {"route_kl", num(p.route_kl)}, {"ml_fde_1s", num(p.ml_fde_1s)},
-                           {"ml_fde_3s", num(p.ml_fde_3s)}, {"samples", p.samples}});
+                           {"ml_fde_3s", num(p.ml_fde_3s)}, {"ml_fde_5s", num(p.ml_fde_5s)},
+                           {"samples", p.samples}});
+  j["grid"] = json::array();
+  for (const GridScore& g : r.grid)
+    j["grid"].push_back({{"key", g.key}, {"value", g.value}, {"current", g.current}, {"route_kl", num(g.route_kl)},
+                         {"ml_fde_1s", num(g.ml_fde_1s)}, {"ml_fde_3s", num(g.ml_fde_3s)}, {"ml_fde_5s", num(g.ml_fde_5s)},
+                         {"samples", g.samples}, {"predictions_3s", g.predictions_3s}});
   j["notes"] = r.notes;
   j["config"] = json::parse(toJson(r.config));
   return j.dump(indent);
@@ -782,10 +861,18 @@ std::string fitReportText(const FitReport& r) {
       << std::setw(8) << f.samples_after << "   " << std::setw(8) << f.loglik_before << " -> " << std::setw(8) << f.loglik_after
       << "   " << std::setw(8) << f.residual_before << " -> " << std::setw(8) << f.residual_after << "\n";
   }
+  for (std::size_t k = 0; k < r.grid.size(); ++k) {
+    const GridScore& g = r.grid[k];
+    if (k == 0 || g.key != r.grid[k - 1].key)
+      o << "\n== replay grid " << g.key << " (filter replays): value, route KL, ML-FDE 1 s, 3 s, 5 s\n";
+    o << "  " << std::setw(10) << g.value << std::setw(10) << g.route_kl << std::setw(10) << g.ml_fde_1s << std::setw(10) << g.ml_fde_3s
+      << std::setw(10) << g.ml_fde_5s << (g.current ? "  (before)" : "") << "\n";
+  }
   if (!r.powers.empty()) {
-    o << "\n== tempering (filter replays): power, route KL, ML-FDE 1 s, 3 s\n";
+    o << "\n== tempering (filter replays): power, route KL, ML-FDE 1 s, 3 s, 5 s\n";
     for (const PowerScore& p : r.powers)
-      o << "  " << std::setw(8) << p.power << std::setw(10) << p.route_kl << std::setw(10) << p.ml_fde_1s << std::setw(10) << p.ml_fde_3s << "\n";
+      o << "  " << std::setw(8) << p.power << std::setw(10) << p.route_kl << std::setw(10) << p.ml_fde_1s << std::setw(10) << p.ml_fde_3s
+        << std::setw(10) << p.ml_fde_5s << "\n";
   }
   return o.str();
 }

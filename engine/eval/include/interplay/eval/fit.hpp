@@ -17,7 +17,10 @@
 //               (the mean residual over 3 s windows) for the longitudinal mode variants;
 //  4. standing: the rate at which standing vehicles start (exponential waiting time with censoring);
 //  5. process noise: Q_x/Q_y from the position residuals of the kinematics under the recorded action;
-//  6. tempering: the likelihood power by the route log score (route KL) of filter replays of the
+//  6. replay grids (optional): one parameter at a time chosen over a grid of values by the ML-FDE at
+//               3 s of filter replays of the files, everything else kept; for what the one-step
+//               likelihood of stage 1 cannot see (how early braking starts, several steps ahead);
+//  7. tempering: the likelihood power by the route log score (route KL) of filter replays of the
 //               files. With R fixed, the power is the same as fitting an effective R = R / sqrt(power).
 // Deterministic: no random draws outside the filter replays, which use the configuration's seed.
 
@@ -41,11 +44,21 @@ struct FitFile {
   TrackFile tracks;
 };
 
+/// A parameter chosen by filter replays (stage 6): its configuration key (JSON pointer, as in the
+/// report, e.g. "/action/idm_time_headway_s") and the values tried besides the current one.
+struct ReplayGrid {
+  std::string key;
+  std::vector<double> values;
+};
+
 struct FitOptions {
   FilterConfig start;                        ///< the starting point (and everything not fitted)
   std::size_t max_evaluations = 400;         ///< per Nelder-Mead stage
   std::vector<double> likelihood_powers{1.0, 0.3, 0.1, 0.03, 0.01};  ///< empty: keep start's power
-  double filter_duration_s = 60.0;           ///< seconds of each file replayed per power (0: all)
+  double filter_duration_s = 60.0;           ///< seconds of each file replayed per power or grid value (0: all)
+  /// Stage 6, in order: each key is set to the grid value (or the value it had) whose replays have
+  /// the lowest mean ML-FDE at 3 s. Empty: no such stage.
+  std::vector<ReplayGrid> replay_grids;
   /// Progress: stage name and a fraction in [0, 1] of that stage.
   std::function<void(const std::string&, double)> progress;
   /// A fit spread over processes (`interplay fit` under mpirun, docs/cluster.md): each holds some
@@ -86,12 +99,24 @@ struct InfluenceFit {
   double residual_before = 0.0, residual_after = 0.0;  ///< mean, m/s^2
 };
 
-/// One point of the tempering grid.
-struct PowerScore {
-  double power = 1.0;
+/// What the filter replays of all files scored with one configuration.
+struct ReplayScore {
   double route_kl = 0.0;        ///< mean over determined samples of all replayed files
-  double ml_fde_1s = 0.0, ml_fde_3s = 0.0;
-  std::size_t samples = 0;
+  double ml_fde_1s = 0.0, ml_fde_3s = 0.0, ml_fde_5s = 0.0;
+  std::size_t samples = 0;         ///< samples with a route KL
+  std::size_t predictions_3s = 0;  ///< predictions scored at 3 s
+};
+
+/// One point of the tempering grid.
+struct PowerScore : ReplayScore {
+  double power = 1.0;
+};
+
+/// One point of a replay grid (stage 6); `current` marks the value the parameter had before.
+struct GridScore : ReplayScore {
+  std::string key;
+  double value = 0.0;
+  bool current = false;
 };
 
 struct FitReport {
@@ -101,6 +126,7 @@ struct FitReport {
   std::vector<FitStage> stages;
   std::array<InfluenceFit, kInfluenceCount> influences{};
   std::vector<PowerScore> powers;
+  std::vector<GridScore> grid;
   std::vector<std::string> notes;
 };
 
@@ -114,6 +140,15 @@ std::string fitReportJson(const FitReport& report, int indent = 2);
 std::string fitReportText(const FitReport& report);
 
 namespace fit_detail {
+
+/// The value of a real-valued configuration key (a JSON pointer into toJson(config), as the
+/// report's keys are written, e.g. "/action/idm_time_headway_s"). Throws InputError naming the key
+/// when it is not one.
+double configValue(const FilterConfig& config, const std::string& key);
+
+/// The configuration with that key set to `value` (validated; InputError when it is not valid).
+FilterConfig withConfigValue(const FilterConfig& config, const std::string& key, double value);
+
 
 /// Minimises f from x0 with the Nelder-Mead simplex (reflection 1, expansion 2, contraction 1/2,
 /// shrink 1/2), initial simplex x0 + step e_i, until the spread of the simplex values is below
