@@ -51,10 +51,11 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
 
   // A stop line binds until the vehicle has come slowly to within stopped_distance of it (memoryless:
   // IDM towards a standing obstacle settles about d_d before it, inside that distance).
+  const double stop_headway = stopLineHeadway(ap);
   for (double stop : r.stop_s) {
     const double d = stop - front;
     if (d > ap.stopped_distance_m) {
-      const double bound = idmAcceleration(v, v_lim, d, 0.0, ap);
+      const double bound = idmAcceleration(v, v_lim, d, 0.0, stop_headway, ap);
       if (bound < b.stop) {
         b.stop = bound;
         b.stop_at = stop;

@@ -34,6 +34,10 @@ double stopWithin(double v, double d) { return -(v * v) / (2.0 * std::max(d, kMi
 }  // namespace
 
 double idmAcceleration(double v, double v_lim, double gap_m, double v_lead, const ActionParams& p) {
+  return idmAcceleration(v, v_lim, gap_m, v_lead, p.idm_time_headway_s, p);
+}
+
+double idmAcceleration(double v, double v_lim, double gap_m, double v_lead, double time_headway_s, const ActionParams& p) {
   const double speed = nonNegative(v);
   const double limit = v_lim > kMinSpeedLimit_mps ? v_lim : kMinSpeedLimit_mps;
   // speed / inf = 0, so an unlimited road needs no special case.
@@ -50,7 +54,7 @@ double idmAcceleration(double v, double v_lim, double gap_m, double v_lead, cons
     // Desired gap s* = d_d + max(0, v T_d + v dv / (2 sqrt(a b))), the standard IDM form: eq. 4 as
     // printed lets a leader pulling away make the dynamic part negative, and squaring a negative
     // s* would turn "the gap is opening" into a braking demand. So s* is floored at d_d.
-    const double dynamic = speed * p.idm_time_headway_s + speed * (speed - lead) / (2.0 * sqrt_ab);
+    const double dynamic = speed * time_headway_s + speed * (speed - lead) / (2.0 * sqrt_ab);
     const double desired_gap = p.idm_min_gap_m + std::max(0.0, dynamic);
     const double ratio = desired_gap / gap;
     interaction_term = std::min(ratio * ratio, kMaxIdmTerm);

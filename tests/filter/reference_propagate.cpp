@@ -43,7 +43,12 @@ kernels::ActionBounds referenceBounds(const ParticleStore& in, const ReferenceSc
   if (ap.curve_brake_max_mps2 > 0.0) b.curvature = std::max(b.curvature, -ap.curve_brake_max_mps2);
   for (const RouteStop& st : r.stops) {
     const double d = st.s_m - s - half;
-    if (st.must_stop && d > ap.stopped_distance_m) b.stop = std::min(b.stop, idmAcceleration(v, v_lim, d, 0.0, ap));
+    if (st.must_stop && d > ap.stopped_distance_m) {
+      // The stop line's own headway, when set (slowly: a copy of the parameters with T_d replaced).
+      ActionParams stop_ap = ap;
+      if (ap.stop_line_time_headway_s >= 0.0) stop_ap.idm_time_headway_s = ap.stop_line_time_headway_s;
+      b.stop = std::min(b.stop, idmAcceleration(v, v_lim, d, 0.0, stop_ap));
+    }
   }
   if (ap.interactions) {
     double gap_min = kInf, v_lead = 0.0;

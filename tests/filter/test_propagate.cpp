@@ -10,6 +10,7 @@
 #include "interplay/map/json_map.hpp"
 #include "interplay/routing/lane_matching.hpp"
 #include "interplay/routing/route_search.hpp"
+#include "all_way_stop_map.hpp"
 #include "reference_propagate.hpp"
 
 #include <gtest/gtest.h>
@@ -353,4 +354,49 @@ TEST(Rollout, StartsWithTheMeasuredActionAndRelaxesToTheModel) {
                                          p.action.accel_min_mps2, p.action.accel_max_mps2), 0.1) << i;
     }
   }
+}
+
+TEST(Propagate, AStopLinesOwnHeadwayBrakesEarlierThereAndNowhereElse) {
+  // Two roads at an all-way stop, the line at x = -5; a vehicle 40 m before it at 8 m/s, and a slower
+  // leader 20 m ahead of it. With a stop line headway of 3 s instead of T_d the line's IDM bound
+  // is lower (braking begins earlier), the leader's bound is the same, and the kernel agrees with
+  // the scalar reference either way.
+  const Map map = test::allWayStopCrossing();
+  const std::array<std::array<double, 2>, 2> xv{{{-45.0, 8.0}, {-25.0, 3.0}}};
+  std::vector<std::vector<Route>> routes;
+  for (const auto& a : xv) routes.push_back(searchRoutes(map, matchLanes(map, {a[0], 0.0}, 0.0)).routes);
+  std::vector<detail::SlotRoutes> slots;
+  for (auto& r : routes) slots.push_back({true, 4.5, &r});
+  test::ReferenceScene ref{&map, routes, {4.5, 4.5}, {true, true}};
+  ParticleStore store(2, 1);
+  for (std::size_t i = 0; i < 2; ++i) {
+    ASSERT_EQ(routes[i].size(), 1u);
+    const std::size_t idx = store.at(i, 0);
+    store.x[idx] = xv[i][0];
+    store.v[idx] = xv[i][1];
+    store.route[idx] = 0;
+    store.route_s[idx] = routes[i][0].path.project({xv[i][0], 0.0}).s_m;
+  }
+  const auto bounds = [&](double stop_headway_s) {
+    PropagateParams p;
+    p.action.idm_time_headway_s = 0.5;
+    p.action.stop_line_time_headway_s = stop_headway_s;
+    const SceneTables tables = detail::buildSceneTables(map, slots, p.action);
+    const ActionBounds b = actionBounds(store, tables, p, 0, 0);
+    expectBoundsEqual(b, test::referenceBounds(store, ref, p, 0, 0), "stop line headway " + std::to_string(stop_headway_s));
+    return b;
+  };
+  const ActionBounds same = bounds(-1.0), own = bounds(3.0), half = bounds(0.5);
+  ASSERT_LT(same.stop, kInf) << "the stop line must bind";
+  ASSERT_LT(same.preceding, kInf) << "the leader must bind";
+  EXPECT_EQ(half.stop, same.stop);  // negative = T_d
+  EXPECT_LT(own.stop, same.stop - 0.1);
+  EXPECT_EQ(own.preceding, same.preceding);
+  EXPECT_EQ(own.speed_limit, same.speed_limit);
+  ActionParams ap;
+  ap.idm_time_headway_s = 0.5;
+  ap.stop_line_time_headway_s = 3.0;
+  EXPECT_EQ(stopLineHeadway(ap), 3.0);
+  ap.stop_line_time_headway_s = -1.0;
+  EXPECT_EQ(stopLineHeadway(ap), 0.5);
 }

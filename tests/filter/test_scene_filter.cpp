@@ -4,6 +4,7 @@
 #include "interplay/error.hpp"
 #include "interplay/filter/scene_filter.hpp"
 #include "interplay/map/json_map.hpp"
+#include "all_way_stop_map.hpp"
 #include "support/scene_support.hpp"
 
 #include <gtest/gtest.h>
@@ -464,15 +465,7 @@ TEST(SceneFilter, BlockedResamplingKeepsEveryAgentsSampleSizeWhereJointWeightsCo
 TEST(SceneFilter, BlockedResamplingKeepsPassingOrdersConsistentAndIsBitIdenticalForOneAndTwoThreads) {
   // Two roads crossing at an all-way stop (first come, first served: the agents of both roads
   // negotiate with each other), two vehicles on each, and one already past the crossing.
-  const auto map = std::make_shared<const Map>(parseJsonMap(R"({"format": "interplay-map", "version": 1, "lanes": [
-      {"id": 1, "successors": [2], "centerline": [[-80, 0], [-5, 0]], "width_m": 3.5},
-      {"id": 2, "successors": [3], "centerline": [[-5, 0], [5, 0]], "width_m": 3.5},
-      {"id": 3, "centerline": [[5, 0], [120, 0]], "width_m": 3.5},
-      {"id": 4, "successors": [5], "centerline": [[0, -80], [0, -5]], "width_m": 3.5},
-      {"id": 5, "successors": [6], "centerline": [[0, -5], [0, 5]], "width_m": 3.5},
-      {"id": 6, "centerline": [[0, 5], [0, 120]], "width_m": 3.5}],
-    "rules": [{"id": 900, "type": "all_way_stop", "lanes": [1, 4]}]})",
-                                                            "all_way_stop_test"));
+  const auto map = std::make_shared<const Map>(test::allWayStopCrossing());
   std::vector<ScriptedAgent> script;
   AgentId next = 1;
   for (const double s0 : {5.0, 30.0}) {

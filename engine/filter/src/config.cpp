@@ -65,6 +65,7 @@ void forEachActionField(Target& a, Visit&& visit) {
   visit("accel_max_mps2", a.accel_max_mps2);
   visit("conflict_time_gap_s", a.conflict_time_gap_s);
   visit("yield_time_gap_s", a.yield_time_gap_s);
+  visit("stop_line_time_headway_s", a.stop_line_time_headway_s);
   visit("sigma_accel_mps2", a.sigma_accel_mps2);
   visit("sigma_yaw_rate_rps", a.sigma_yaw_rate_rps);
   visit("lookahead_min_m", a.lookahead_min_m);
@@ -384,6 +385,8 @@ void validateWith(const FilterConfig& c, const Checker& check) {
   check.nonNegative(a.conflict_time_gap_s, "/action/conflict_time_gap_s");
   check.require(std::isfinite(a.yield_time_gap_s), "/action/yield_time_gap_s", "finite (negative: conflict_time_gap_s)",
                 a.yield_time_gap_s);
+  check.require(std::isfinite(a.stop_line_time_headway_s), "/action/stop_line_time_headway_s",
+                "finite (negative: idm_time_headway_s)", a.stop_line_time_headway_s);
   check.nonNegative(a.sigma_accel_mps2, "/action/sigma_accel_mps2");
   check.nonNegative(a.sigma_yaw_rate_rps, "/action/sigma_yaw_rate_rps");
   check.positive(a.lookahead_min_m, "/action/lookahead_min_m");

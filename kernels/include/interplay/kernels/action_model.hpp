@@ -13,6 +13,10 @@ struct ActionParams {
   double dt_s = 0.2;                   ///< Delta T
   double idm_min_gap_m = 2.0;          ///< d_d
   double idm_time_headway_s = 0.1;     ///< T_d
+  /// T_d of the IDM law towards a stop line (a standing obstacle at the line): a longer headway
+  /// brakes earlier and more gently. Negative: idm_time_headway_s, as behind a leader (the paper).
+  /// Not in the paper: drivers approach a stop sign otherwise than they follow a car.
+  double stop_line_time_headway_s = -1.0;
   double idm_accel_mps2 = 0.7;         ///< a_d
   double idm_brake_mps2 = -0.5;        ///< b_d (negative)
   double idm_delta = 4.0;              ///< delta
@@ -77,6 +81,14 @@ struct AccelRange {
 /// gap_m driving at v_lead. gap_m = kInf gives the free-road term a_d (1 - (v / v_lim)^delta).
 /// A gap <= 0 is treated as a tiny positive gap (maximal braking demand, finite).
 double idmAcceleration(double v, double v_lim, double gap_m, double v_lead, const ActionParams& p);
+
+/// The same with the time headway `time_headway_s` in place of p.idm_time_headway_s.
+double idmAcceleration(double v, double v_lim, double gap_m, double v_lead, double time_headway_s, const ActionParams& p);
+
+/// The time headway of the IDM law towards a stop line (stop_line_time_headway_s, or T_d).
+inline double stopLineHeadway(const ActionParams& p) {
+  return p.stop_line_time_headway_s < 0.0 ? p.idm_time_headway_s : p.stop_line_time_headway_s;
+}
 
 /// Speed allowed by a curvature: v_rho = sqrt(a_lat_max / |kappa|); kInf for kappa = 0.
 double curvatureSpeed(double curvature_1pm, const ActionParams& p);
