@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 namespace interplay {
@@ -291,18 +292,28 @@ TEST(Evaluate, EndToEndOnASliceOfEp0) {
   }
 }
 
+// The first 90 s of the EP0 validation file (vehicle_tracks_001) and its map (shared data).
+std::pair<std::shared_ptr<const Map>, TrackFile> ep0ValidationStart() {
+  auto map = std::make_shared<const Map>(loadMap(test::sharedData("interaction/maps/original/DR_USA_Intersection_EP0.osm")));
+  return {map, sliceTracks(readTrackCsv(test::sharedData("interaction/tracks/DR_USA_Intersection_EP0/vehicle_tracks_001.csv")), 90.0)};
+}
+
+// The interactive model alone with the `fitted` preset on one thread.
+EvalOptions fittedInteractiveOneThread() {
+  EvalOptions o;
+  o.filter = preset("fitted");
+  o.filter.threads = 1;
+  o.models = {"interactive"};
+  return o;
+}
+
 TEST(Evaluate, TheFittedTwoSecondManeuverHorizonShrinksTheBlocksAtTheAllWayStop) {
   // At EP0's all-way stop every approaching vehicle reaches every conflict within 5 s, so with a
   // 5 s horizon everyone negotiates with everyone and the blocks of blocked resampling grow; the
   // fitted preset's 2 s keeps them small and their ESS up (docs/model.md, maneuver horizon).
   INTERPLAY_REQUIRE_SHARED_DATA();
-  auto map = std::make_shared<const Map>(loadMap(test::sharedData("interaction/maps/original/DR_USA_Intersection_EP0.osm")));
-  const TrackFile f =
-      sliceTracks(readTrackCsv(test::sharedData("interaction/tracks/DR_USA_Intersection_EP0/vehicle_tracks_001.csv")), 90.0);
-  EvalOptions two;
-  two.filter = preset("fitted");
-  two.filter.threads = 1;
-  two.models = {"interactive"};
+  const auto [map, f] = ep0ValidationStart();
+  EvalOptions two = fittedInteractiveOneThread();
   two.max_combinations = 8;
   ASSERT_EQ(two.filter.maneuver_horizon_s, 2.0);
   EvalOptions five = two;
@@ -317,6 +328,46 @@ TEST(Evaluate, TheFittedTwoSecondManeuverHorizonShrinksTheBlocksAtTheAllWayStop)
               "updates (2 s / 5 s horizon)\n",
               m2.largest_block_agents.mean().value(), m5.largest_block_agents.mean().value(),
               m2.ess_below_tenth.mean().value(), m5.ess_below_tenth.mean().value());
+}
+
+TEST(Evaluate, TheStopLinesOwnHeadwayTakesTheBiasOutOfTheApproachToTheAllWayStop) {
+  // With the likelihood's T_d (0.265 s) for the stop line too, the rollouts brake late for EP0's
+  // stop lines and run ahead of the drivers; the fitted 3 s headway for the line removes that
+  // bias (docs/fit.md, replay grids). The samples are those a stop line bound in the first second
+  // with the old headway, the same (track, t0) in both runs.
+  INTERPLAY_REQUIRE_SHARED_DATA();
+  const auto [map, f] = ep0ValidationStart();
+  EvalOptions fitted = fittedInteractiveOneThread();
+  fitted.breakdown = true;
+  ASSERT_EQ(fitted.filter.action.stop_line_time_headway_s, 3.0);
+  EvalOptions shared = fitted;
+  shared.filter.action.stop_line_time_headway_s = -1.0;  // T_d, as in the paper
+  const EvalReport a = evaluate(map, {f}, fitted), b = evaluate(map, {f}, shared);
+  const std::size_t h3 = 2;  // the default horizons are 1, 2, 3, 5 s
+  ASSERT_EQ(fitted.horizons_s[h3], 3.0);
+  std::map<std::pair<AgentId, long>, const BreakdownRow*> now;
+  for (const BreakdownRow& r : a.breakdown) now[{r.track, std::lround(r.t0_s * 10.0)}] = &r;
+  double along_before = 0.0, along_now = 0.0, fde_before = 0.0, fde_now = 0.0;
+  std::size_t n = 0;
+  for (const BreakdownRow& r : b.breakdown) {
+    if (r.binding_1s != Influence::stop_line || !r.along_m[h3]) continue;
+    const auto it = now.find({r.track, std::lround(r.t0_s * 10.0)});
+    if (it == now.end() || !it->second->along_m[h3]) continue;
+    along_before += *r.along_m[h3];
+    along_now += *it->second->along_m[h3];
+    fde_before += *r.ml_fde[h3];
+    fde_now += *it->second->ml_fde[h3];
+    ++n;
+  }
+  ASSERT_GT(n, 20u) << "the slice must hold approaches bound by a stop line";
+  const double k = static_cast<double>(n);
+  std::printf("EP0 001, first 90 s, %zu samples bound by a stop line: along-track error at 3 s %+.2f -> %+.2f m, "
+              "ML-FDE %.2f -> %.2f m (stop line headway = T_d -> 3 s)\n",
+              n, along_before / k, along_now / k, fde_before / k, fde_now / k);
+  // Measured: +1.28 -> -0.57 m along, ML-FDE 2.34 -> 1.60 m (deterministic for the fixed seed).
+  EXPECT_GT(along_before / k, 0.8);
+  EXPECT_LT(std::abs(along_now / k), 1.0);
+  EXPECT_LT(fde_now, 0.8 * fde_before);
 }
 
 }  // namespace

@@ -459,7 +459,8 @@ FilterConfig preset(std::string_view name) {
     // `interaction` with blocked resampling, a 2 s maneuver horizon, gap acceptance, five speed
     // variants and modes joined within 0.5 m (docs/fit_start.json): docs/fit.md has the command,
     // docs/fitted_config.json the output, which a test checks equals this preset. The default of
-    // `interplay eval`.
+    // `interplay eval`. The two headways are chosen by the fit's replay grids (the ML-FDE at 3 s of
+    // filter replays), the other action values by the likelihood of the recorded actions.
     config = preset("interaction");
     config.preset = "fitted";
     config.blocked_resampling = true;
@@ -472,7 +473,8 @@ FilterConfig preset(std::string_view name) {
     config.mode_speed_variants = 5;
     config.mode_merge_distance_m = 0.5;
     config.action.idm_min_gap_m = 0.1289229194866026;
-    config.action.idm_time_headway_s = 0.26497479794604767;
+    config.action.idm_time_headway_s = 1.0;
+    config.action.stop_line_time_headway_s = 3.0;
     config.action.idm_accel_mps2 = 0.3069874566622238;
     config.action.idm_brake_mps2 = -7.980561870076473;
     config.action.lat_accel_max_mps2 = 14.999999999998645;
