@@ -27,8 +27,9 @@ CLI::App* addFitCommand(CLI::App& app, FitCommand& cmd) {
       "Fit the model's parameters to recorded INTERACTION tracks and write a configuration JSON for eval --config\n"
       "and the Engine: the action model and lane keeping by maximum likelihood of the recorded accelerations and\n"
       "yaw rates (each vehicle's route and passing orders taken in hindsight), the rollouts' continuity from the\n"
-      "residuals' autocorrelation, the start rate of standing vehicles, Q from the kinematic residuals, and the\n"
-      "likelihood tempering by the route log score of filter replays. Several maps at once: --map A --tracks a1 a2\n"
+      "residuals' autocorrelation, the start rate of standing vehicles, Q from the kinematic residuals, any\n"
+      "--replay-grid keys by the ML-FDE at 3 s of filter replays, and the likelihood tempering by the route log\n"
+      "score of filter replays. Several maps at once: --map A --tracks a1 a2\n"
       "--map B --tracks b1, or --dataset ROOT --scenario NAME:000,001 --scenario OTHER. See docs/fit.md.");
   // The groups come from the command line in order (fitGroupsFromArgs): CLI11 keeps no order across
   // options, so these two only document and check the options.
@@ -45,15 +46,15 @@ CLI::App* addFitCommand(CLI::App& app, FitCommand& cmd) {
   fit->add_option("--out", cmd.out, "Write the fitted configuration JSON here")->required();
   fit->add_option("--report", cmd.report, "Write the fit report (values, standard errors, log-likelihoods, influences) as JSON");
   fit->add_option("--filter-duration", cmd.filter_duration_s,
-                  "Seconds of each file replayed per likelihood power (default 60; 0 = all)")
+                  "Seconds of each file replayed per likelihood power or grid value (default 60; 0 = all)")
       ->check(CLI::NonNegativeNumber);
   fit->add_option("--likelihood-powers", cmd.powers, "Tempering grid (default 1,0.3,0.1,0.03,0.01)")->delimiter(',');
-  fit->add_flag("--no-tempering", cmd.no_tempering, "Keep the starting likelihood power (no filter replays)");
+  fit->add_flag("--no-tempering", cmd.no_tempering, "Keep the starting likelihood power (no tempering replays)");
   fit->add_option("--replay-grid", cmd.replay_grids,
                   "KEY=V1,V2,...: after the likelihood stages, set the configuration key (a JSON pointer such as\n"
-                  "/action/idm_time_headway_s) to the value among its fitted one and V1, V2, ... whose filter replays\n"
-                  "(--filter-duration of every file) have the lowest mean ML-FDE at 3 s (repeatable: one key after the\n"
-                  "other, before the tempering)")
+                  "/action/idm_time_headway_s) to the value among the one it has by then and V1, V2, ... whose filter\n"
+                  "replays (--filter-duration of every file) have the lowest mean ML-FDE at 3 s; ties keep it\n"
+                  "(repeatable: one key after the other, before the tempering)")
       ->take_all()
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   fit->add_option("--max-evaluations", cmd.max_evaluations, "Objective evaluations per Nelder-Mead stage (default 400)")

@@ -331,17 +331,17 @@ TEST(Evaluate, TheFittedTwoSecondManeuverHorizonShrinksTheBlocksAtTheAllWayStop)
 }
 
 TEST(Evaluate, TheStopLinesOwnHeadwayTakesTheBiasOutOfTheApproachToTheAllWayStop) {
-  // With the likelihood's T_d (0.265 s) for the stop line too, the rollouts brake late for EP0's
-  // stop lines and run ahead of the drivers; the fitted 3 s headway for the line removes that
-  // bias (docs/fit.md, replay grids). The samples are those a stop line bound in the first second
-  // with the old headway, the same (track, t0) in both runs.
+  // With the likelihood's T_d (0.265 s) as the stop line's headway, the rollouts brake late for
+  // EP0's stop lines and run ahead of the drivers; the fitted 3 s for the line removes that bias
+  // (docs/fit.md, replay grids). Everything else is the fitted preset in both runs. The samples
+  // are those a stop line bound in the first second with 0.265 s, the same (track, t0) in both.
   INTERPLAY_REQUIRE_SHARED_DATA();
   const auto [map, f] = ep0ValidationStart();
   EvalOptions fitted = fittedInteractiveOneThread();
   fitted.breakdown = true;
   ASSERT_EQ(fitted.filter.action.stop_line_time_headway_s, 3.0);
   EvalOptions shared = fitted;
-  shared.filter.action.stop_line_time_headway_s = -1.0;  // T_d, as in the paper
+  shared.filter.action.stop_line_time_headway_s = 0.26497479794604767;  // the likelihood stage's T_d
   const EvalReport a = evaluate(map, {f}, fitted), b = evaluate(map, {f}, shared);
   const std::size_t h3 = 2;  // the default horizons are 1, 2, 3, 5 s
   ASSERT_EQ(fitted.horizons_s[h3], 3.0);
@@ -362,12 +362,13 @@ TEST(Evaluate, TheStopLinesOwnHeadwayTakesTheBiasOutOfTheApproachToTheAllWayStop
   ASSERT_GT(n, 20u) << "the slice must hold approaches bound by a stop line";
   const double k = static_cast<double>(n);
   std::printf("EP0 001, first 90 s, %zu samples bound by a stop line: along-track error at 3 s %+.2f -> %+.2f m, "
-              "ML-FDE %.2f -> %.2f m (stop line headway = T_d -> 3 s)\n",
+              "ML-FDE %.2f -> %.2f m (stop line headway 0.265 s -> 3 s)\n",
               n, along_before / k, along_now / k, fde_before / k, fde_now / k);
-  // Measured: +1.28 -> -0.57 m along, ML-FDE 2.34 -> 1.60 m (deterministic for the fixed seed).
-  EXPECT_GT(along_before / k, 0.8);
-  EXPECT_LT(std::abs(along_now / k), 1.0);
-  EXPECT_LT(fde_now, 0.8 * fde_before);
+  // Measured: +2.33 -> -0.52 m along, ML-FDE 3.24 -> 1.75 m (35 samples; deterministic for the
+  // fixed seed). The bounds leave room for a change elsewhere, not for the bias to come back.
+  EXPECT_GT(along_before / k, 1.5);
+  EXPECT_LT(std::abs(along_now / k), 0.75);
+  EXPECT_LT(fde_now, 0.7 * fde_before);
 }
 
 }  // namespace

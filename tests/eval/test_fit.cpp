@@ -154,9 +154,9 @@ TEST(Fit, AReplayGridTakesTheValueWhoseReplaysPredictBest) {
   o.start.particles = 200;
   o.start.threads = 1;
   o.filter_duration_s = 0.0;
-  o.replay_grids = {{"/action/desired_speed_factor", {2.0, 0.8, 1.0, 1.13}}};
+  o.replay_grids = {{"/action/desired_speed_factor", {2.0, 0.8, 1.0, 2.0, 1.13}}};
   const FitReport r = fitModel({{map, idmRecording(*map, 1.0, 0.8, 3, "cruising.csv", true)}}, o);
-  ASSERT_EQ(r.grid.size(), 4u);  // the current value (1) once, first, then 2, 0.8 and 1.13
+  ASSERT_EQ(r.grid.size(), 4u);  // the current value (1) first, then 2, 0.8 and 1.13, each once
   EXPECT_TRUE(r.grid[0].current);
   EXPECT_EQ(r.grid[0].value, 1.0);
   EXPECT_EQ(r.grid[1].value, 2.0);
@@ -175,7 +175,7 @@ TEST(Fit, AReplayGridTakesTheValueWhoseReplaysPredictBest) {
   EXPECT_EQ(stage->parameters[0].before, 1.0);
   EXPECT_EQ(stage->parameters[0].value, 1.13);
   EXPECT_NE(fitReportText(r).find("replay grid /action/desired_speed_factor"), std::string::npos);
-  EXPECT_NE(fitReportJson(r).find("\"grid\""), std::string::npos);
+  EXPECT_NE(fitReportJson(r).find("\"current\": true"), std::string::npos);  // only grid rows have it
 }
 
 TEST(Fit, AReplayGridOnAKeyThatIsNoRealNumberIsAClearError) {
@@ -191,9 +191,16 @@ TEST(Fit, AReplayGridOnAKeyThatIsNoRealNumberIsAClearError) {
       EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
     }
   }
-  // A value the configuration does not allow fails through its validation, before any stage.
+  // A value the configuration or the replays do not allow fails before any stage: a negative
+  // sigma, a step that the horizons are no multiple of; and the tempering's own key.
+  for (const ReplayGrid& g : std::vector<ReplayGrid>{{"/action/sigma_accel_mps2", {-1.0}}, {"/action/dt_s", {0.3}}}) {
+    FitOptions o = quickOptions();
+    o.replay_grids = {g};
+    EXPECT_THROW((void)fitModel({file}, o), InputError) << g.key;
+  }
   FitOptions o = quickOptions();
-  o.replay_grids = {{"/action/sigma_accel_mps2", {-1.0}}};
+  o.likelihood_powers = {1.0, 0.1};
+  o.replay_grids = {{"/likelihood_power", {0.5}}};
   EXPECT_THROW((void)fitModel({file}, o), InputError);
   EXPECT_EQ(fit_detail::configValue(preset("fitted"), "/action/idm_time_headway_s"), preset("fitted").action.idm_time_headway_s);
   EXPECT_EQ(fit_detail::withConfigValue(preset("fitted"), "/action/idm_time_headway_s", 1.5).action.idm_time_headway_s, 1.5);

@@ -142,7 +142,7 @@ check "fit: a missing track file is named" grep -q "missing.csv" "$tmp/err.txt"
   --replay-grid /action/idm_time_headway_s=2 --filter-duration 10 --out "$tmp/grid.json" --report "$tmp/grid_report.json" \
   > "$tmp/fit.txt" 2> "$tmp/err.txt"
 check "fit --replay-grid exits 0" test $? -eq 0
-check "fit --replay-grid reports its replays" grep -q '"grid"' "$tmp/grid_report.json"
+check "fit --replay-grid reports its replays" grep -q '"key": "/action/idm_time_headway_s"' "$tmp/grid_report.json"
 check "fit --replay-grid prints its table" grep -q "replay grid /action/idm_time_headway_s" "$tmp/fit.txt"
 "$bin" fit --map builtin:intersection4 --tracks "$tmp/scene.csv" --replay-grid /action/no_such=1 --out "$tmp/z.json" \
   > /dev/null 2> "$tmp/err.txt"

@@ -108,10 +108,8 @@ struct Sample {
 
 }  // namespace
 
-namespace {
-
 // The checks of the options that do not depend on the files.
-void checkOptions(const EvalOptions& options) {
+void checkEvalOptions(const EvalOptions& options) {
   validate(options.filter);
   const double dt = options.filter.action.dt_s;
   if (options.models.empty()) throw InputError("eval: no models given");
@@ -131,6 +129,8 @@ void checkOptions(const EvalOptions& options) {
   if (options.interpret_csv && max_h < 3.0 - kTimeEps_s)
     throw InputError("eval: the INTERPRET layout needs predictions of 3 s; the longest horizon is " + horizonKey(max_h) + " s");
 }
+
+namespace {
 
 std::int64_t stepMs(const EvalOptions& options) { return static_cast<std::int64_t>(std::llround(options.filter.action.dt_s * 1000.0)); }
 
@@ -420,7 +420,7 @@ EvalReport evalReportFrame(const EvalOptions& options) {
 
 EvalReport evaluateFile(std::shared_ptr<const Map> map, const TrackFile& file, const EvalOptions& options, std::size_t file_index) {
   const auto wall_start = std::chrono::steady_clock::now();
-  checkOptions(options);
+  checkEvalOptions(options);
   if (options.interpret_csv)
     throw InputError("eval: the INTERPRET predictions number their cases across files; evaluateFile() does not write them");
   EvalReport part = evalReportFrame(options);
@@ -515,7 +515,7 @@ void finishEvalReport(EvalReport& report, const EvalOptions& options) {
 
 EvalReport evaluate(std::shared_ptr<const Map> map, const std::vector<TrackFile>& files, const EvalOptions& options) {
   const auto wall_start = std::chrono::steady_clock::now();
-  checkOptions(options);
+  checkEvalOptions(options);
   if (!options.true_routes.empty() && options.true_routes.size() != files.size())
     throw InputError("eval: true routes given for " + std::to_string(options.true_routes.size()) + " files, but there are " +
                      std::to_string(files.size()));

@@ -497,14 +497,19 @@ FitStage likelihoodStage(const std::string& name, const kernels::ActionParams& s
 // The interactive model's filter replay of every file (the first filter_duration_s of each, or all)
 // with `cfg`: route KL and ML-FDE at 1, 3 and 5 s over all files, each file replayed on its own (the
 // parts of an evaluation) and the sums added in file order.
+EvalOptions replayOptions(const FilterConfig& cfg) {
+  EvalOptions eo;
+  eo.models = {"interactive"};
+  eo.horizons_s = {1.0, 3.0, 5.0};
+  eo.filter = cfg;
+  eo.max_combinations = 64;
+  return eo;
+}
+
 ReplayScore replayScore(const std::vector<FitFile>& files, const FileSums& sums, const FilterConfig& cfg, const FitOptions& options) {
   std::vector<std::vector<double>> per_file(files.size());
+  const EvalOptions eo = replayOptions(cfg);
   for (std::size_t f = 0; f < files.size(); ++f) {
-    EvalOptions eo;
-    eo.models = {"interactive"};
-    eo.horizons_s = {1.0, 3.0, 5.0};
-    eo.filter = cfg;
-    eo.max_combinations = 64;
     const TrackFile tf = options.filter_duration_s > 0.0 ? sliceTracks(files[f].tracks, options.filter_duration_s) : files[f].tracks;
     const EvalReport er = evaluateFile(files[f].map, tf, eo, sums.index[f]);
     const MetricSet& m = er.models.front().all;
@@ -532,8 +537,11 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
   FitReport report;
   FilterConfig cfg = options.start;
   validate(cfg);
-  for (const ReplayGrid& g : options.replay_grids)  // bad keys or values fail before the long stages
-    for (double v : g.values) (void)fit_detail::withConfigValue(cfg, g.key, v);
+  for (const ReplayGrid& g : options.replay_grids) {  // bad keys or values fail before the long stages
+    if (g.key == "/likelihood_power" && !options.likelihood_powers.empty())
+      throw InputError("replay grid: /likelihood_power is chosen by the tempering (give --no-tempering to grid it)");
+    for (double v : g.values) checkEvalOptions(replayOptions(fit_detail::withConfigValue(cfg, g.key, v)));
+  }
   const auto progress = [&](const std::string& stage, double f) {
     if (options.progress) options.progress(stage, f);
   };
@@ -741,8 +749,9 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
     const double current = fit_detail::configValue(cfg, g.key);
     std::vector<double> values{current};
     for (double v : g.values)
-      if (v != current) values.push_back(v);
+      if (std::find(values.begin(), values.end(), v) == values.end()) values.push_back(v);
     double best = std::numeric_limits<double>::infinity(), best_value = current;
+    std::size_t best_predictions = 0;
     for (std::size_t k = 0; k < values.size(); ++k) {
       GridScore score;
       static_cast<ReplayScore&>(score) = replayScore(files, sums, fit_detail::withConfigValue(cfg, g.key, values[k]), options);
@@ -750,17 +759,20 @@ FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options)
       score.value = values[k];
       score.current = k == 0;
       report.grid.push_back(score);
-      if (score.ml_fde_3s < best) {  // ties keep the earlier value: the current one first
+      if (k == 0) best_predictions = score.predictions_3s;
+      if (score.ml_fde_3s < best) {  // ties keep the earlier value: the current one first; NaN never wins
         best = score.ml_fde_3s;
         best_value = values[k];
+        best_predictions = score.predictions_3s;
       }
       progress("replay grid " + g.key, static_cast<double>(k + 1) / static_cast<double>(values.size()));
     }
     FitStage st;
     st.name = "replay grid";
-    st.samples = report.grid.back().predictions_3s;
+    st.samples = best_predictions;
     st.parameters.push_back({g.key, current, best_value, std::nan("")});
-    st.note = "chosen by the mean ML-FDE at 3 s of filter replays (lower is better), everything else kept; see grid";
+    st.note = std::isfinite(best) ? "chosen by the mean ML-FDE at 3 s of filter replays (lower is better), everything else kept; see grid"
+                                  : "no prediction was scored at 3 s in the replays (files or --filter-duration too short): kept";
     cfg = fit_detail::withConfigValue(cfg, g.key, best_value);
     report.stages.push_back(std::move(st));
   }

@@ -61,6 +61,10 @@ struct EvalOptions {
   ReplayObserver* observer = nullptr;
 };
 
+/// The checks of evaluate() that do not depend on the files (the configuration, the models, the
+/// horizons and sample period against the step); throws InputError.
+void checkEvalOptions(const EvalOptions& options);
+
 /// Replays the files (each from its first frame, models reset in between) and evaluates. Throws
 /// InputError for an unknown model, horizons that are not positive multiples of the step, a frame
 /// period that does not divide the step, or no samples at all.
