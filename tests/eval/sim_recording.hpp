@@ -7,6 +7,8 @@
 #include "interplay/sim/paper_scenes.hpp"
 #include "interplay/sim/simulator.hpp"
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -26,7 +28,10 @@ inline SimFiles simulatedRecording(const std::string& scene, std::uint64_t seed)
   const SimScene sc = paperScene(scene, seed);
   out.map = std::make_shared<const Map>(loadBuiltinMap(sc.map));
   const SimResult sim = simulate(*out.map, sc);
-  const auto dir = std::filesystem::temp_directory_path() / ("interplay_eval_" + scene + "_" + std::to_string(seed));
+  // One folder per process: ctest runs every test as a process of its own, two at a time, and two
+  // tests that simulate the same scene must not write and remove each other's files.
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("interplay_eval_" + scene + "_" + std::to_string(seed) + "_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   writeInteractionCsv(sim, (dir / "vehicle_tracks_000.csv").string());
   writeSidecarJson(sim, (dir / "vehicle_tracks_000.json").string());

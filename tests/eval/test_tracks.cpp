@@ -4,6 +4,7 @@
 #include "support/test_support.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -69,7 +70,7 @@ TEST(TrackReader, BrokenCopyOfTheSharedSampleNamesFileAndLine) {
     if (i == 17) line.replace(line.find(",car,") + 5, 3, "abc");  // x of line 18 is no number
     text += line + "\n";
   }
-  const auto path = std::filesystem::temp_directory_path() / "interplay_broken_tracks.csv";
+  const auto path = std::filesystem::temp_directory_path() / ("interplay_broken_tracks_" + std::to_string(::getpid()) + ".csv");
   std::ofstream(path) << text;
   try {
     readTrackCsv(path.string());
@@ -212,7 +213,7 @@ TEST(TrackReader, WindowKeepsTheTimesBetween) {
 }
 
 TEST(TrackReader, SidecarRoutes) {
-  const auto path = std::filesystem::temp_directory_path() / "interplay_sidecar_test.json";
+  const auto path = std::filesystem::temp_directory_path() / ("interplay_sidecar_test_" + std::to_string(::getpid()) + ".json");
   std::ofstream(path) << R"({"tracks": [{"track_id": 4, "route": [1, 2, 3], "passing_orders": []}]})";
   const auto routes = readSidecarRoutes(path.string());
   ASSERT_EQ(routes.count(4), 1u);
