@@ -154,8 +154,7 @@ int runFit(const FitCommand& cmd) {
   for (double p : options.likelihood_powers)
     if (!(p > 0.0 && p <= 1.0)) throw InputError("--likelihood-powers: " + std::to_string(p) + " is not in (0, 1]");
   for (const std::string& g : cmd.replay_grids) options.replay_grids.push_back(parseReplayGrid(g));
-  for (const ReplayGrid& g : options.replay_grids)
-    for (double v : g.values) (void)fit_detail::withConfigValue(options.start, g.key, v);
+  checkReplayGrids(options);  // before the files are read
   std::optional<tbb::global_control> limit;
   if (cmd.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(cmd.threads));
   options.start.threads = static_cast<unsigned>(cmd.threads);

@@ -494,9 +494,7 @@ FitStage likelihoodStage(const std::string& name, const kernels::ActionParams& s
   return st;
 }
 
-// The interactive model's filter replay of every file (the first filter_duration_s of each, or all)
-// with `cfg`: route KL and ML-FDE at 1, 3 and 5 s over all files, each file replayed on its own (the
-// parts of an evaluation) and the sums added in file order.
+// What the fit's filter replays evaluate: the interactive model with `cfg`, ML-FDE at 1, 3 and 5 s.
 EvalOptions replayOptions(const FilterConfig& cfg) {
   EvalOptions eo;
   eo.models = {"interactive"};
@@ -506,6 +504,9 @@ EvalOptions replayOptions(const FilterConfig& cfg) {
   return eo;
 }
 
+// The filter replay of every file (the first filter_duration_s of each, or all) with `cfg`: route KL
+// and ML-FDE over all files, each file replayed on its own (the parts of an evaluation) and the
+// sums added in file order.
 ReplayScore replayScore(const std::vector<FitFile>& files, const FileSums& sums, const FilterConfig& cfg, const FitOptions& options) {
   std::vector<std::vector<double>> per_file(files.size());
   const EvalOptions eo = replayOptions(cfg);
@@ -533,15 +534,19 @@ ReplayScore replayScore(const std::vector<FitFile>& files, const FileSums& sums,
 
 }  // namespace
 
+void checkReplayGrids(const FitOptions& options) {
+  for (const ReplayGrid& g : options.replay_grids) {
+    if (g.key == "/likelihood_power" && !options.likelihood_powers.empty())
+      throw InputError("replay grid: /likelihood_power is chosen by the tempering (give --no-tempering to grid it)");
+    for (double v : g.values) checkEvalOptions(replayOptions(fit_detail::withConfigValue(options.start, g.key, v)));
+  }
+}
+
 FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options) {
   FitReport report;
   FilterConfig cfg = options.start;
   validate(cfg);
-  for (const ReplayGrid& g : options.replay_grids) {  // bad keys or values fail before the long stages
-    if (g.key == "/likelihood_power" && !options.likelihood_powers.empty())
-      throw InputError("replay grid: /likelihood_power is chosen by the tempering (give --no-tempering to grid it)");
-    for (double v : g.values) checkEvalOptions(replayOptions(fit_detail::withConfigValue(cfg, g.key, v)));
-  }
+  checkReplayGrids(options);  // bad keys or values fail before the long stages
   const auto progress = [&](const std::string& stage, double f) {
     if (options.progress) options.progress(stage, f);
   };

@@ -130,6 +130,12 @@ struct FitReport {
   std::vector<std::string> notes;
 };
 
+/// Throws InputError, naming the key, when a replay grid of the options could not be replayed from
+/// their start: a key that is no real number of the configuration, a value the configuration or
+/// the replays do not accept, or the tempering's own key while tempering is on. fitModel checks
+/// this before any stage; a caller can check it before reading the files.
+void checkReplayGrids(const FitOptions& options);
+
 /// Fits the model to the files. Throws InputError when the files hold no usable samples.
 FitReport fitModel(const std::vector<FitFile>& files, const FitOptions& options);
 
@@ -148,7 +154,6 @@ double configValue(const FilterConfig& config, const std::string& key);
 
 /// The configuration with that key set to `value` (validated; InputError when it is not valid).
 FilterConfig withConfigValue(const FilterConfig& config, const std::string& key, double value);
-
 
 /// Minimises f from x0 with the Nelder-Mead simplex (reflection 1, expansion 2, contraction 1/2,
 /// shrink 1/2), initial simplex x0 + step e_i, until the spread of the simplex values is below
