@@ -13,3 +13,6 @@ interplay_module(kernels
 # The batched normals must round alike in vector lanes and scalar remainders (no FMA contraction),
 # and sqrt must vectorise (no errno); see random_batch.cpp.
 set_source_files_properties(src/random_batch.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno")
+# No errno from libm in the kernels (nothing reads it): sqrt is one instruction, and a cos and sin
+# of the same angle are one sincos call.
+target_compile_options(interplay_kernels PRIVATE -fno-math-errno)

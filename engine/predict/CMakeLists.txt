@@ -11,3 +11,5 @@ interplay_module(predict
     src/prediction_io.cpp
   USES filter
   PRIVATE nlohmann_json::nlohmann_json TBB::tbb)
+# As in the kernels: the combination means' cos and sin of one heading become one sincos call.
+target_compile_options(interplay_predict PRIVATE -fno-math-errno)

@@ -111,19 +111,21 @@ void propagate(const ParticleStore& in, ParticleStore& out, const SceneTables& t
           out.maneuver[idx] = in.maneuver[idx];
           const std::uint16_t k = in.route[idx];
           double a = 0.0, yaw = 0.0;
+          const Kinematics here{in.x[idx], in.y[idx], in.theta[idx], in.v[idx]};
+          Kinematics moved;
           if (k == ParticleStore::kNoRoute) {
             out.influence[idx] = 0;
-            a = ap.sigma_accel_mps2 * z[0][l];
+            a = std::clamp(ap.sigma_accel_mps2 * z[0][l], ap.accel_min_mps2, ap.accel_max_mps2);
             yaw = in.yaw_rate[idx] + ap.sigma_yaw_rate_rps * z[1][l];
+            moved = integrate(here, a, yaw, ap.dt_s);
           } else {
             const ActionBounds b = actionBounds(in, tables, p, i, n);
             const double mean = meanAccelerationWithOffset(b.range, offset, ap);
             out.influence[idx] = static_cast<std::uint8_t>(explain(b, mean, offset).kind);
-            a = mean + ap.sigma_accel_mps2 * z[0][l];
+            a = std::clamp(mean + ap.sigma_accel_mps2 * z[0][l], ap.accel_min_mps2, ap.accel_max_mps2);
             yaw = b.lane_keeping_yaw_rate + ap.sigma_yaw_rate_rps * z[1][l];
+            moved = integrateTurned(here, b.heading_cos, b.heading_sin, a, yaw, ap.dt_s);
           }
-          a = std::clamp(a, ap.accel_min_mps2, ap.accel_max_mps2);
-          const Kinematics moved = integrate({in.x[idx], in.y[idx], in.theta[idx], in.v[idx]}, a, yaw, ap.dt_s);
           const double nx = moved.x + p.noise.x * z[2][l];
           const double ny = moved.y + p.noise.y * z[3][l];
           const double nth = wrap(moved.theta + p.noise.theta * z[4][l]);

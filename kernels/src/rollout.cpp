@@ -50,7 +50,8 @@ RolloutResult rollout(const ParticleStore& start, ParticleStore& scratch, const 
         yaw = keep_w > 0.0 ? b.lane_keeping_yaw_rate + keep_w * (start_yaw[i] - b.lane_keeping_yaw_rate)
                            : b.lane_keeping_yaw_rate;
         out.explanation[i * steps + k - 1] = explain(b, a, offset);
-        next = integrate({cur.x[q], cur.y[q], cur.theta[q], cur.v[q]}, a, yaw, ap.dt_s);
+        next = integrateTurned({cur.x[q], cur.y[q], cur.theta[q], cur.v[q]}, b.heading_cos, b.heading_sin, a, yaw,
+                               ap.dt_s);
       }
       scratch.x[q] = next.x;
       scratch.y[q] = next.y;

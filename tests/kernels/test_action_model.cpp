@@ -353,5 +353,29 @@ TEST(ActionModel, IntegrateStopsWithinTheStep) {
   EXPECT_DOUBLE_EQ(exact.x, 0.2);
 }
 
+TEST(ActionModel, IntegrateTurnedAgreesWithIntegrate) {
+  // Every heading, turn (inside the series' |yaw_rate dt| <= 0.5 and beyond it), acceleration
+  // (including a stop within the step) and speed: the rotated heading equals cos/sin of the new
+  // heading to rounding, so the positions agree to 1e-13 of the distance.
+  int series = 0, fallback = 0;
+  for (double theta = -3.14; theta <= 3.15; theta += 0.157)
+    for (const double yaw : {-3.0, -2.4, -1.5, -1.25, -0.7, -0.01, 0.0, 1e-9, 0.3, 1.1, 1.25, 1.26, 2.6})
+      for (const double a : {-8.0, -1.0, 0.0, 2.5})
+        for (const double v : {0.0, 0.4, 7.0, 21.0}) {
+          const Kinematics k{12.5, -3.25, theta, v};
+          const double dt = 0.2;
+          const Kinematics ref = integrate(k, a, yaw, dt);
+          const Kinematics got = integrateTurned(k, std::cos(theta), std::sin(theta), a, yaw, dt);
+          const double dist = std::hypot(ref.x - k.x, ref.y - k.y);
+          EXPECT_EQ(got.theta, ref.theta);
+          EXPECT_EQ(got.v, ref.v);
+          EXPECT_NEAR(got.x, ref.x, 1e-13 * (1.0 + dist)) << theta << ' ' << yaw << ' ' << a << ' ' << v;
+          EXPECT_NEAR(got.y, ref.y, 1e-13 * (1.0 + dist)) << theta << ' ' << yaw << ' ' << a << ' ' << v;
+          (std::abs(yaw * dt) <= 0.25 ? series : fallback) += 1;
+        }
+  EXPECT_GT(series, 0);
+  EXPECT_GT(fallback, 0);
+}
+
 }  // namespace
 }  // namespace interplay::kernels

@@ -39,6 +39,8 @@ struct ActionBounds {
   double vehicle_max = kInf, speed_limit = kInf, preceding = kInf, curvature = kInf, stop = kInf;
   double conflict_max = kInf, conflict_min = -kInf;
   double lane_keeping_yaw_rate = 0.0;
+  /// cos and sin of the agent's heading, as lane keeping computed them (for integrateTurned).
+  double heading_cos = 1.0, heading_sin = 0.0;
   AccelRange range;  ///< the combination: min over upper bounds, max over lower bounds
   bool speed_limit_ahead = false;  ///< the speed-limit bound comes from a lower limit ahead
   bool has_route = false;

@@ -138,4 +138,11 @@ struct Kinematics {
 /// y' likewise; v' = v + a dt, never below 0 (a stop within the step shortens the distance).
 Kinematics integrate(const Kinematics& k, double accel, double yaw_rate, double dt_s);
 
+/// integrate with the heading's cosine and sine given (cos_theta = cos k.theta, sin_theta =
+/// sin k.theta, as lane keeping computed them): the new heading's are those rotated by
+/// yaw_rate dt, from a series where |yaw_rate dt| <= 0.25 rad (error below 2e-16) and from cos/sin
+/// of the new heading beyond. One sincos per update instead of two.
+Kinematics integrateTurned(const Kinematics& k, double cos_theta, double sin_theta, double accel, double yaw_rate,
+                           double dt_s);
+
 }  // namespace interplay::kernels
