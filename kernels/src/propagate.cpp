@@ -65,12 +65,19 @@ double profileProject(const RouteProfile& r, double x, double y, double s_lo, do
   // One binary search; then the segments up to the one holding s_hi (segmentAt(s_hi) is the last
   // segment whose start is <= s_hi, clamped to the last segment).
   const std::size_t i0 = profileSegmentAt(r, s_lo), last = r.ps.size() - 2;
+  const bool indexed = r.inv_len2.size() == last + 1;
   double best_d2 = kInf, best_s = r.ps[i0];
   for (std::size_t i = i0; i <= last && (i == i0 || r.ps[i] <= s_hi); ++i) {
     const double ax = r.px[i], ay = r.py[i];
     const double dx = r.px[i + 1] - ax, dy = r.py[i + 1] - ay;
-    const double len2 = dx * dx + dy * dy;
-    const double t = len2 > 0.0 ? std::clamp(((x - ax) * dx + (y - ay) * dy) / len2, 0.0, 1.0) : 0.0;
+    const double dot = (x - ax) * dx + (y - ay) * dy;
+    double t = 0.0;
+    if (indexed) {
+      t = std::clamp(dot * r.inv_len2[i], 0.0, 1.0);
+    } else {
+      const double len2 = dx * dx + dy * dy;
+      t = len2 > 0.0 ? std::clamp(dot / len2, 0.0, 1.0) : 0.0;
+    }
     const double qx = ax + t * dx - x, qy = ay + t * dy - y;
     const double d2 = qx * qx + qy * qy;
     if (d2 < best_d2) {

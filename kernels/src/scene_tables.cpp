@@ -46,7 +46,14 @@ std::size_t segmentSearch(const std::vector<double>& ps, double s) {
 
 void indexSegments(RouteProfile& r) {
   r.seg_at_m.clear();
+  r.inv_len2.clear();
   if (r.ps.size() < 2 || !(r.ps.back() >= 0.0) || r.ps.back() > 1e6) return;
+  r.inv_len2.resize(r.ps.size() - 1);
+  for (std::size_t i = 0; i + 1 < r.ps.size(); ++i) {
+    const double dx = r.px[i + 1] - r.px[i], dy = r.py[i + 1] - r.py[i];
+    const double len2 = dx * dx + dy * dy;
+    r.inv_len2[i] = len2 > 0.0 ? 1.0 / len2 : 0.0;
+  }
   const auto metres = static_cast<std::size_t>(r.ps.back()) + 1;
   r.seg_at_m.resize(metres);
   for (std::size_t b = 0; b < metres; ++b) r.seg_at_m[b] = static_cast<std::uint32_t>(segmentSearch(r.ps, static_cast<double>(b)));

@@ -148,3 +148,28 @@ TEST(RelatedAgents, SegmentIndexEqualsTheBinarySearch) {
     }
   }
 }
+
+TEST(RelatedAgents, ReprojectionWithInverseLengthsEqualsTheDivision) {
+  // profileProject multiplies by the stored 1 / |segment|^2; without them it divides. Points near
+  // and off every route, windows of every size: the arc lengths agree to rounding.
+  RandomScene sc(7, 1, 4);
+  RandomStream rng(7, RandomPurpose::Initialise, 0, 0, 0);
+  std::size_t checked = 0;
+  for (const RouteProfile& r : sc.tables.routes) {
+    ASSERT_EQ(r.inv_len2.size(), r.ps.size() - 1);
+    RouteProfile plain = r;
+    plain.inv_len2.clear();
+    for (int trial = 0; trial < 500; ++trial) {
+      const double s = rng.uniform() * r.length;
+      double x = 0.0, y = 0.0;
+      profilePositionAt(r, s, x, y);
+      x += 6.0 * (rng.uniform() - 0.5);
+      y += 6.0 * (rng.uniform() - 0.5);
+      const double w = 4.0 * rng.uniform();
+      const double fast = profileProject(r, x, y, s - w, s + w), slow = profileProject(plain, x, y, s - w, s + w);
+      EXPECT_NEAR(fast, slow, 1e-9) << s << ' ' << x << ' ' << y << ' ' << w;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 0u);
+}

@@ -35,6 +35,9 @@ struct RouteProfile {
   /// seg_at_m[b]: the path segment holding arc length b metres (b = 0, 1, ...), so that finding
   /// the segment of any s is a table lookup and a short forward walk instead of a binary search.
   std::vector<std::uint32_t> seg_at_m;
+  /// inv_len2[i]: 1 / |segment i|^2 (0 for a segment of length 0), so that re-projecting an agent
+  /// multiplies where it divided. Built with seg_at_m; profileProject divides without it.
+  std::vector<double> inv_len2;
 };
 
 /// Index of the path segment [ps[i], ps[i + 1]] holding s (clamped to the first and last segment):
