@@ -162,14 +162,15 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
     profilePositionAt(r, s + lookahead, tx, ty);
   }
   const double dx = tx - in.x[idx], dy = ty - in.y[idx];
-  const double dist = std::sqrt(dx * dx + dy * dy);
+  const double dist2 = dx * dx + dy * dy;
   const double c = std::cos(in.theta[idx]), sn = std::sin(in.theta[idx]);
   b.heading_cos = c;
   b.heading_sin = sn;
-  if (dist > 1e-6) {
-    // sin(alpha) with alpha = atan2(dy, dx) - theta, without atan2: the cross product of the heading
-    // and the unit vector to the target (sin is periodic, so alpha needs no wrapping).
-    const double curvature = 2.0 * ((c * dy - sn * dx) / dist) / dist;
+  if (dist2 > 1e-12) {
+    // Pure pursuit's 2 sin(alpha) / dist with alpha = atan2(dy, dx) - theta, without atan2 or a
+    // square root: dist sin(alpha) is the cross product of the heading and the vector to the
+    // target (sin is periodic, so alpha needs no wrapping).
+    const double curvature = 2.0 * (c * dy - sn * dx) / dist2;
     b.lane_keeping_yaw_rate = std::clamp(v * curvature, -ap.yaw_rate_max_rps, ap.yaw_rate_max_rps);
   }
   return b;

@@ -166,51 +166,12 @@ double meanAccelerationWithOffset(const AccelRange& range, double offset, const 
   return std::clamp(mu, p.accel_min_mps2, p.accel_max_mps2);
 }
 
-namespace {
-
-/// The distance travelled and the new speed of eq. 2's longitudinal part.
-double advance(const Kinematics& k, double accel, double dt_s, Kinematics& next) {
-  const double speed = nonNegative(k.v);
-  if (speed + accel * dt_s >= 0.0) {
-    next.v = speed + accel * dt_s;
-    return speed * dt_s + 0.5 * accel * dt_s * dt_s;
-  }
-  // The vehicle stops within the step (accel < 0 here) and stays: it does not reverse.
-  next.v = 0.0;
-  return speed * speed / (2.0 * -accel);
-}
-
-}  // namespace
-
 Kinematics integrate(const Kinematics& k, double accel, double yaw_rate, double dt_s) {
   Kinematics next;
   next.theta = k.theta + yaw_rate * dt_s;
-  const double distance = advance(k, accel, dt_s, next);
+  const double distance = integrate_detail::advance(k, accel, dt_s, next);
   next.x = k.x + distance * std::cos(next.theta);
   next.y = k.y + distance * std::sin(next.theta);
-  return next;
-}
-
-Kinematics integrateTurned(const Kinematics& k, double cos_theta, double sin_theta, double accel, double yaw_rate,
-                           double dt_s) {
-  Kinematics next;
-  const double d = yaw_rate * dt_s;
-  next.theta = k.theta + d;
-  const double distance = advance(k, accel, dt_s, next);
-  double c = 0.0, s = 0.0;
-  if (std::abs(d) <= 0.25) {
-    // Taylor series of cos and sin to d^10 and d^11: the first omitted terms are below
-    // 0.25^12 / 12! = 1.3e-16 and 0.25^13 / 13! = 2.4e-18.
-    const double d2 = d * d;
-    c = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320 + d2 * (-1.0 / 3628800)))));
-    s = d * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880 + d2 * (-1.0 / 39916800))))));
-    const double cn = cos_theta * c - sin_theta * s, sn = sin_theta * c + cos_theta * s;
-    next.x = k.x + distance * cn;
-    next.y = k.y + distance * sn;
-  } else {
-    next.x = k.x + distance * std::cos(next.theta);
-    next.y = k.y + distance * std::sin(next.theta);
-  }
   return next;
 }
 

@@ -2,6 +2,7 @@
 // The influences of the paper's action model (Table I) as pure scalar functions, shared by the
 // propagate kernel and the rollouts. Units: m, s, m/s, m/s^2, rad. b_d (braking) is negative.
 
+#include <cmath>
 #include <limits>
 
 namespace interplay::kernels {
@@ -142,7 +143,46 @@ Kinematics integrate(const Kinematics& k, double accel, double yaw_rate, double 
 /// sin k.theta, as lane keeping computed them): the new heading's are those rotated by
 /// yaw_rate dt, from a series where |yaw_rate dt| <= 0.25 rad (error below 2e-16) and from cos/sin
 /// of the new heading beyond. One sincos per update instead of two.
-Kinematics integrateTurned(const Kinematics& k, double cos_theta, double sin_theta, double accel, double yaw_rate,
-                           double dt_s);
+/// Inline: it runs once per agent update and rollout step.
+inline Kinematics integrateTurned(const Kinematics& k, double cos_theta, double sin_theta, double accel,
+                                  double yaw_rate, double dt_s);
+
+namespace integrate_detail {
+
+/// The distance travelled and the new speed of eq. 2's longitudinal part (next.v is set).
+inline double advance(const Kinematics& k, double accel, double dt_s, Kinematics& next) {
+  const double speed = k.v > 0.0 ? k.v : 0.0;
+  if (speed + accel * dt_s >= 0.0) {
+    next.v = speed + accel * dt_s;
+    return speed * dt_s + 0.5 * accel * dt_s * dt_s;
+  }
+  // The vehicle stops within the step (accel < 0 here) and stays: it does not reverse.
+  next.v = 0.0;
+  return speed * speed / (2.0 * -accel);
+}
+
+}  // namespace integrate_detail
+
+inline Kinematics integrateTurned(const Kinematics& k, double cos_theta, double sin_theta, double accel,
+                                  double yaw_rate, double dt_s) {
+  Kinematics next;
+  const double d = yaw_rate * dt_s;
+  next.theta = k.theta + d;
+  const double distance = integrate_detail::advance(k, accel, dt_s, next);
+  if (std::abs(d) <= 0.25) {
+    // Taylor series of cos and sin to d^10 and d^11: the first omitted terms are below
+    // 0.25^12 / 12! = 1.3e-16 and 0.25^13 / 13! = 2.4e-18.
+    const double d2 = d * d;
+    const double c = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320 + d2 * (-1.0 / 3628800)))));
+    const double s =
+        d * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880 + d2 * (-1.0 / 39916800))))));
+    next.x = k.x + distance * (cos_theta * c - sin_theta * s);
+    next.y = k.y + distance * (sin_theta * c + cos_theta * s);
+  } else {
+    next.x = k.x + distance * std::cos(next.theta);
+    next.y = k.y + distance * std::sin(next.theta);
+  }
+  return next;
+}
 
 }  // namespace interplay::kernels
