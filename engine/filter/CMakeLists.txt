@@ -11,3 +11,5 @@ interplay_module(filter
     src/intentions.cpp
   USES routing kernels
   PRIVATE nlohmann_json::nlohmann_json TBB::tbb)
+# As in the kernels: no libm errno (nothing reads it), so cos and sin of one angle are one sincos.
+target_compile_options(interplay_filter PRIVATE -fno-math-errno)

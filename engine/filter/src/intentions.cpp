@@ -56,8 +56,9 @@ void SceneFilter::Impl::computeIntentions() {
       w[n] = std::exp(store.log_weight[n]);
       for (const AgentTrack& a : agents) {
         const std::size_t idx = store.at(a.slot, n);
-        cos_theta[idx] = std::cos(store.theta[idx]);
-        sin_theta[idx] = std::sin(store.theta[idx]);
+        const double theta = store.theta[idx];  // one load: cos and sin become one sincos call
+        cos_theta[idx] = std::cos(theta);
+        sin_theta[idx] = std::sin(theta);
       }
     }
   });

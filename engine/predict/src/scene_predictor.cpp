@@ -425,8 +425,11 @@ ScenePrediction ScenePredictor::predictJoint(const PredictOptions& options) cons
         const double var = a.var_pos_m2 + a.var_v_m2ps2 * t * t + static_cast<double>(k + 1) * q_var;
         it->sx[k] += w * traj[k].x;
         it->sy[k] += w * traj[k].y;
-        it->sc[k] += w * std::cos(traj[k].theta);
-        it->ss[k] += w * std::sin(traj[k].theta);
+        // One local heading: the store to sc could alias traj (both doubles), and a reloaded
+        // angle keeps the compiler from making cos and sin one sincos call.
+        const double theta = traj[k].theta;
+        it->sc[k] += w * std::cos(theta);
+        it->ss[k] += w * std::sin(theta);
         it->sv[k] += w * traj[k].v;
         it->s2[k] += w * (var + 0.5 * (traj[k].x * traj[k].x + traj[k].y * traj[k].y));
       }
