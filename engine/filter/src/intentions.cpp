@@ -7,6 +7,7 @@
 
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <array>
@@ -153,7 +154,9 @@ void SceneFilter::Impl::computeIntentions() {
   };
   std::vector<std::uint32_t> by_hash(n_total);
   for (std::size_t n = 0; n < n_total; ++n) by_hash[n] = static_cast<std::uint32_t>(n);
-  std::sort(by_hash.begin(), by_hash.end(), [&](std::uint32_t a, std::uint32_t b) {
+  // A strict total order (hash, then index), so the parallel sort's result is the one order
+  // whatever the threads do; serial, it was a tenth of a step at N = 100 000.
+  tbb::parallel_sort(by_hash.begin(), by_hash.end(), [&](std::uint32_t a, std::uint32_t b) {
     return joint_hash[a] != joint_hash[b] ? joint_hash[a] < joint_hash[b] : a < b;
   });
   // Groups: particle lists (ascending), split within equal-hash runs by the full key.
@@ -190,8 +193,9 @@ void SceneFilter::Impl::computeIntentions() {
   joint_order.resize(G);
   for (std::size_t g = 0; g < G; ++g) joint_order[g] = static_cast<std::uint32_t>(g);
   // (Probability descending, then key: the same total order as a key sort followed by a stable
-  // sort on probability, with the key compared only on ties.)
-  std::sort(joint_order.begin(), joint_order.end(), [&](std::uint32_t a, std::uint32_t b) {
+  // sort on probability, with the key compared only on ties. Groups have distinct keys, so the
+  // order is strict and total, and the parallel sort gives it for any thread count.)
+  tbb::parallel_sort(joint_order.begin(), joint_order.end(), [&](std::uint32_t a, std::uint32_t b) {
     if (joint_prob[a] != joint_prob[b]) return joint_prob[a] > joint_prob[b];
     const auto ka = keyOf(joint_members[joint_group_begin[a]]), kb = keyOf(joint_members[joint_group_begin[b]]);
     return std::lexicographical_compare(ka.begin(), ka.end(), kb.begin(), kb.end());
