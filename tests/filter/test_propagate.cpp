@@ -10,7 +10,7 @@
 #include "interplay/map/json_map.hpp"
 #include "interplay/routing/lane_matching.hpp"
 #include "interplay/routing/route_search.hpp"
-#include "all_way_stop_map.hpp"
+#include "support/all_way_stop_map.hpp"
 #include "reference_propagate.hpp"
 
 #include <gtest/gtest.h>

@@ -4,7 +4,7 @@
 #include "interplay/error.hpp"
 #include "interplay/filter/scene_filter.hpp"
 #include "interplay/map/json_map.hpp"
-#include "all_way_stop_map.hpp"
+#include "support/all_way_stop_map.hpp"
 #include "support/scene_support.hpp"
 
 #include <gtest/gtest.h>

@@ -9,6 +9,7 @@
 #include "interplay/map/json_map.hpp"
 #include "interplay/routing/route.hpp"
 #include "interplay/sim/paper_scenes.hpp"
+#include "support/all_way_stop_map.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -369,15 +370,7 @@ TEST(Simulator, AllWayStopMeansAFullStopThenFirstComeFirstServed) {
   //   1 >--------+--------> 3      (2 and 5 are the 10 m pieces inside the crossing)
   //              |
   //            4 ^
-  const Map map = parseJsonMap(R"({"format": "interplay-map", "version": 1, "lanes": [
-      {"id": 1, "successors": [2], "centerline": [[-60, 0], [-5, 0]], "width_m": 3.5},
-      {"id": 2, "successors": [3], "centerline": [[-5, 0], [5, 0]], "width_m": 3.5},
-      {"id": 3, "centerline": [[5, 0], [60, 0]], "width_m": 3.5},
-      {"id": 4, "successors": [5], "centerline": [[0, -60], [0, -5]], "width_m": 3.5},
-      {"id": 5, "successors": [6], "centerline": [[0, -5], [0, 5]], "width_m": 3.5},
-      {"id": 6, "centerline": [[0, 5], [0, 60]], "width_m": 3.5}],
-    "rules": [{"id": 900, "type": "all_way_stop", "lanes": [1, 4]}]})",
-                               "all_way_stop_test");
+  const Map map = test::allWayStopCrossing(60, 60);
   // Alone, a vehicle still stops for at least 1 s.
   {
     const SimResult r = simulate(map, sceneOf({vehicle(0, {1, 2, 3}, 20.0, 8.0, 8.0)}, 20.0));
