@@ -355,6 +355,25 @@ PYBIND11_MODULE(interplay, m) {
         for (const auto& it : e.intentions()) l.append(intentionDict(it));
         return l;
       }, "Per agent: id, on_map, routes (lane id arrays), route_probabilities, maneuvers, mean_state.")
+      .def("combinations", [](const Engine& e) {
+        py::list l;
+        for (const auto& c : e.combinations()) {
+          py::list parts;
+          for (const auto& part : c.parts) {
+            py::dict pd;
+            pd["agent"] = part.agent;
+            pd["route"] = part.route;
+            pd["orders"] = ordersOf(part.orders);
+            parts.append(pd);
+          }
+          py::dict cd;
+          cd["parts"] = parts;
+          cd["probability"] = c.probability;
+          l.append(cd);
+        }
+        return l;
+      }, "The joint (route, passing order) combinations in the particle set with their probabilities: "
+         "parts (agent, route index into intentions()' routes or -1 off the map, orders (other, before)).")
       .def("route_probabilities", [](const Engine& e, AgentId id) {
         for (const auto& it : e.intentions())
           if (it.id == id) return intentionDict(it)["route_probabilities"].cast<py::array>();

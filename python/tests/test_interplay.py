@@ -72,6 +72,19 @@ def test_intentions_shapes_and_dtypes(engine):
         engine.route_probabilities(42)
 
 
+def test_combinations_marginalise_to_the_intentions(engine):
+    its = {a["id"]: a for a in engine.intentions()}
+    combos = engine.combinations()
+    assert combos and abs(sum(c["probability"] for c in combos) - 1.0) < 1e-9
+    for agent, it in its.items():
+        marginal = np.zeros(len(it["routes"]))
+        for c in combos:
+            part = [q for q in c["parts"] if q["agent"] == agent]
+            assert len(part) == 1
+            marginal[part[0]["route"]] += c["probability"]
+        assert np.allclose(marginal, it["route_probabilities"], atol=1e-9)
+
+
 def test_predictions_shapes_and_metrics(engine):
     p = engine.predict(horizon_s=3.0)
     assert list(p.agent_ids) == [1, 2, 3]
