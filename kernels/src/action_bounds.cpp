@@ -107,9 +107,18 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
         if (p.maneuvers && known) {
           before = ((bits >> j) & 1u) != 0;
         } else if (!ce.other_priority) {
-          const double t_i = std::max(d_entry, 0.0) / std::max(v, 0.1);
-          const double t_j = std::max(d_entry_j, 0.0) / std::max(vj, 0.1);
-          before = t_i < t_j;
+          // The all-way stop's turn: an agent that still has to stop at its line (farther than
+          // stopped_distance from it, as the stop line's bound counts) comes after one that has
+          // stopped there or passed it. Otherwise first come, first served.
+          const bool i_waits = ce.own_line - front > ap.stopped_distance_m;
+          const bool j_waits = ce.other_line - (sj + half_j) > ap.stopped_distance_m;
+          if (i_waits != j_waits && ap.all_way_stop_turns) {
+            before = j_waits;
+          } else {
+            const double t_i = std::max(d_entry, 0.0) / std::max(v, 0.1);
+            const double t_j = std::max(d_entry_j, 0.0) / std::max(vj, 0.1);
+            before = t_i < t_j;
+          }
         } else if (ap.gap_acceptance) {
           // Yielding means not making the other brake: go first only with a clear gap.
           const double t_i_exit = std::max(d_exit, 0.0) / std::max(v, 0.1);

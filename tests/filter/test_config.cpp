@@ -311,7 +311,7 @@ TEST(Config, RoundTripOfAModifiedConfiguration) {
 TEST(Config, ToJsonWritesEveryKey) {
   const nlohmann::json j = nlohmann::json::parse(toJson(FilterConfig{}));
   EXPECT_EQ(j.size(), 1u + 18u + 1u + 3u);  // preset, 18 scalars, action, 3 sigma groups
-  EXPECT_EQ(j.at("action").size(), 29u);
+  EXPECT_EQ(j.at("action").size(), 30u);
   for (const char* group : {"process_noise", "measurement_noise", "initial_noise"}) {
     EXPECT_EQ(j.at(group).size(), 4u) << group;
     for (const char* key : {"x_m", "y_m", "theta_rad", "v_mps"}) EXPECT_TRUE(j.at(group).contains(key));

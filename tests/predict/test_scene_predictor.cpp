@@ -3,10 +3,12 @@
 
 #include "interplay/error.hpp"
 #include "interplay/filter/scene_tables_build.hpp"
+#include "interplay/kernels/action_bounds.hpp"
 #include "interplay/kernels/rollout.hpp"
 #include "interplay/map/json_map.hpp"
 #include "interplay/predict/mode_variants.hpp"
 #include "interplay/predict/scene_predictor.hpp"
+#include "support/all_way_stop_map.hpp"
 #include "support/scene_support.hpp"
 
 #include <gtest/gtest.h>
@@ -37,7 +39,8 @@ struct RolloutScene {
   PropagateParams params;
 
   RolloutScene(const std::vector<std::vector<LaneId>>& route_ids, const std::vector<double>& s0,
-               const std::vector<double>& v0) {
+               const std::vector<double>& v0, Map on = loadBuiltinMap("intersection4"))
+      : map(std::move(on)) {
     std::vector<detail::SlotRoutes> slots;
     for (const auto& ids : route_ids) routes.push_back({routeOf(map, ids)});
     for (auto& r : routes) slots.push_back({true, 4.5, &r});
@@ -94,6 +97,54 @@ RolloutScene crossingScene(bool v0_before) {
 }
 
 }  // namespace
+
+TEST(ActionBounds, AllWayStopTurnsLetTheAgentPastItsLineGoBeforeOneThatMustStillStop) {
+  // The all-way-stop crossing: the lines are at route s = 75 on both approaches, the area about
+  // 3 m beyond. V0 creeps past its line at 1.5 m/s (2 s to the area); V1 comes at 10 m/s, 12.75 m
+  // before its line (1.6 s to the area, were it not to stop). No passing order is negotiated.
+  const auto scene = [](bool turns, double v1_s0) {
+    RolloutScene sc({{1, 2, 3}, {4, 5, 6}}, {73.0, v1_s0}, {1.5, 10.0}, test::allWayStopCrossing());
+    sc.params.maneuvers = false;
+    sc.params.action.all_way_stop_turns = turns;
+    return sc;
+  };
+  const auto yields = [](const RolloutScene& sc, std::size_t agent) {
+    return actionBounds(sc.start, sc.tables, sc.params, agent, 0).conflict_max < kInf;
+  };
+  {
+    RolloutScene sc = scene(false, 60.0);
+    const ConflictEntry& c = sc.tables.conflicts[sc.tables.pair(0, 0, 1, 0).conflict_begin];
+    ASSERT_EQ(sc.tables.pair(0, 0, 1, 0).conflict_count, 1u);
+    EXPECT_FALSE(c.own_priority || c.other_priority) << "an all-way stop: negotiated";
+    const auto lineOf = [&](std::size_t agent) {
+      for (const RouteStop& st : sc.routes[agent][0].stops)
+        if (st.must_stop) return st.s_m;
+      return -kInf;
+    };
+    EXPECT_EQ(c.own_line, lineOf(0));
+    EXPECT_EQ(c.other_line, lineOf(1));
+    EXPECT_GT(c.own_line, 73.0 + 2.25 - sc.params.action.stopped_distance_m) << "V0 has stopped or passed";
+    EXPECT_GT(c.other_line - (60.0 + 2.25), sc.params.action.stopped_distance_m) << "V1 has not";
+    EXPECT_TRUE(yields(sc, 0)) << "first come, first served: V1 would be there first";
+    EXPECT_FALSE(yields(sc, 1));
+  }
+  {
+    RolloutScene sc = scene(true, 60.0);
+    EXPECT_FALSE(yields(sc, 0)) << "V0 has passed its line, V1 must still stop at its own";
+    EXPECT_TRUE(yields(sc, 1));
+  }
+  {
+    // V1 within stopped_distance of its line, at 1 m/s: both have had their stop, first come, first
+    // served (V0 2 s from the area, V1 5 s; V0 at 0.5 m/s 6 s).
+    RolloutScene sc = scene(true, 71.0);
+    sc.start.v[1] = 1.0;
+    EXPECT_FALSE(yields(sc, 0)) << "V0 is closer to the area in time";
+    EXPECT_TRUE(yields(sc, 1));
+    sc.start.v[0] = 0.5;
+    EXPECT_TRUE(yields(sc, 0)) << "slower, V0 comes second";
+    EXPECT_FALSE(yields(sc, 1));
+  }
+}
 
 TEST(Rollout, AgentPassingAfterKeepsTheTimeGapAtTheConflictArea) {
   RolloutScene sc = crossingScene(false);

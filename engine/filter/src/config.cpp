@@ -81,6 +81,7 @@ void forEachActionField(Target& a, Visit&& visit) {
   visit("rollout_yaw_relax_s", a.rollout_yaw_relax_s);
   visit("interactions", a.interactions);
   visit("gap_acceptance", a.gap_acceptance);
+  visit("all_way_stop_turns", a.all_way_stop_turns);
 }
 
 template <class Target, class Visit>

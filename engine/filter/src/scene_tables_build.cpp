@@ -126,7 +126,13 @@ kernels::SceneTables buildSceneTables(const Map& map, const std::vector<SlotRout
             e.other_priority = c.priority == ConflictPriority::B;
             e.own_stop = c.a_entry_s_m;
             for (const RouteStop& st : a.stops)
-              if (st.s_m <= c.a_entry_s_m + 0.5 && st.s_m >= c.a_entry_s_m - kYieldReach_m) e.own_stop = std::min(st.s_m, c.a_entry_s_m);
+              if (st.s_m <= c.a_entry_s_m + 0.5 && st.s_m >= c.a_entry_s_m - kYieldReach_m) {
+                e.own_stop = std::min(st.s_m, c.a_entry_s_m);
+                if (st.must_stop) e.own_line = std::max(e.own_line, st.s_m);
+              }
+            for (const RouteStop& st : b.stops)
+              if (st.must_stop && st.s_m <= c.b_entry_s_m + 0.5 && st.s_m >= c.b_entry_s_m - kYieldReach_m)
+                e.other_line = std::max(e.other_line, st.s_m);
             t.conflicts.push_back(e);
           }
           slice.conflict_count = static_cast<std::uint32_t>(t.conflicts.size()) - slice.conflict_begin;

@@ -70,6 +70,11 @@ struct ActionParams {
   /// at least conflict_time_gap_s before the other reaches it (gap acceptance); false (the paper)
   /// = it always waits.
   bool gap_acceptance = false;
+  /// Where no passing order is known and neither agent has right of way (an all-way stop): true =
+  /// an agent that still has to stop at its mandatory line goes after one that has stopped at or
+  /// passed its own (ConflictEntry::own_line), first come, first served otherwise; false (the
+  /// paper's rule) = first come, first served by the times to the area at the current speeds.
+  bool all_way_stop_turns = false;
 };
 
 /// An acceleration range [min, max].

@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace interplay::kernels {
@@ -51,6 +52,11 @@ struct ConflictEntry {
   double own_stop = 0.0;      ///< where the agent waits when passing after (yield line or entry)
   bool own_priority = false;  ///< the agent has right of way here: no bound
   bool other_priority = false;///< the other has right of way here
+  /// The mandatory stop line (stop sign, all-way stop) each route has before the area, within the
+  /// yield reach; -inf: none. Where neither has right of way, an agent that still has to stop at
+  /// its line comes after one that has stopped at or passed its own (the all-way stop's turn).
+  double own_line = -std::numeric_limits<double>::infinity();
+  double other_line = -std::numeric_limits<double>::infinity();
 };
 
 /// A shared part of the two routes: the other's s in [other_begin, other_begin + own_end - own_begin]
