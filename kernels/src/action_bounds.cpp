@@ -17,6 +17,12 @@ double speedLimitAt(const RouteProfile& r, double s) {
 
 ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, const PropagateParams& p,
                           std::size_t i, std::size_t n) {
+  const double theta = in.theta[in.at(i, n)];
+  return actionBounds(in, tables, p, i, n, std::cos(theta), std::sin(theta));
+}
+
+ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, const PropagateParams& p,
+                          std::size_t i, std::size_t n, double c, double sn) {
   const ActionParams& ap = p.action;
   ActionBounds b;
   b.vehicle_max = ap.accel_max_mps2;
@@ -172,7 +178,6 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
   }
   const double dx = tx - in.x[idx], dy = ty - in.y[idx];
   const double dist2 = dx * dx + dy * dy;
-  const double c = std::cos(in.theta[idx]), sn = std::sin(in.theta[idx]);
   b.heading_cos = c;
   b.heading_sin = sn;
   if (dist2 > 1e-12) {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 namespace interplay::kernels {
@@ -21,6 +22,10 @@ RolloutResult rollout(const ParticleStore& start, ParticleStore& scratch, const 
   const double offset = ap.rollout_sigma_factor * ap.sigma_accel_mps2;
   // The agents' action at the start, towards which nothing relaxes: it fades out.
   std::vector<double> start_accel(K, 0.0), start_yaw(K, 0.0);
+  // Each agent's heading cosine and sine, carried from one step's integrateTurned to the next
+  // step's lane keeping (a rotation per step, no sincos); valid[i] = 0: from the heading.
+  std::vector<double> heading_cos(K, 1.0), heading_sin(K, 0.0);
+  std::vector<std::uint8_t> valid(K, 0);
   for (std::size_t i = 0; i < K; ++i) {
     const double a0 = start.accel[start.at(i, 0)], w0 = start.yaw_rate[start.at(i, 0)];
     start_accel[i] = std::isfinite(a0) ? std::clamp(a0, ap.accel_min_mps2, ap.accel_max_mps2) : 0.0;
@@ -44,15 +49,21 @@ RolloutResult rollout(const ParticleStore& start, ParticleStore& scratch, const 
       } else if (cur.route[q] == ParticleStore::kNoRoute) {
         next = integrate({cur.x[q], cur.y[q], cur.theta[q], cur.v[q]}, 0.0, 0.0, ap.dt_s);
       } else {
-        const ActionBounds b = actionBounds(cur, tables, params, i, 0);
+        if (valid[i] == 0) {
+          heading_cos[i] = std::cos(cur.theta[q]);
+          heading_sin[i] = std::sin(cur.theta[q]);
+        }
+        const ActionBounds b = actionBounds(cur, tables, params, i, 0, heading_cos[i], heading_sin[i]);
         const double model_a = meanAccelerationWithOffset(b.range, offset, ap);
         a = keep_a > 0.0 ? model_a + keep_a * (start_accel[i] - model_a) : model_a;
         yaw = keep_w > 0.0 ? b.lane_keeping_yaw_rate + keep_w * (start_yaw[i] - b.lane_keeping_yaw_rate)
                            : b.lane_keeping_yaw_rate;
         out.explanation[i * steps + k - 1] = explain(b, a, offset);
         next = integrateTurned({cur.x[q], cur.y[q], cur.theta[q], cur.v[q]}, b.heading_cos, b.heading_sin, a, yaw,
-                               ap.dt_s);
+                               ap.dt_s, heading_cos[i], heading_sin[i]);
+        valid[i] = 1;
       }
+      if (plan != nullptr || cur.route[q] == ParticleStore::kNoRoute) valid[i] = 0;
       scratch.x[q] = next.x;
       scratch.y[q] = next.y;
       // std::remainder is slow and leaves (-pi, pi) unchanged.

@@ -98,6 +98,36 @@ RolloutScene crossingScene(bool v0_before) {
 
 }  // namespace
 
+TEST(Rollout, CarriedHeadingAgreesWithAStepByStepReferenceThroughATurn) {
+  // The rollout carries cos and sin of each heading from step to step; the reference recomputes
+  // them from the heading with libm (actionBounds without them, integrate): a left turn at 5 m/s.
+  RolloutScene sc({{11, 114, 42}}, {85.0}, {5.0});
+  const std::size_t steps = 60;
+  const RolloutResult r = sc.run(steps);
+  ParticleStore cur = sc.start, next = sc.start;
+  const ActionParams& ap = sc.params.action;
+  const double offset = ap.rollout_sigma_factor * ap.sigma_accel_mps2;
+  double max_turn = 0.0;
+  for (std::size_t k = 0; k < steps; ++k) {
+    const ActionBounds b = actionBounds(cur, sc.tables, sc.params, 0, 0);
+    const double a = meanAccelerationWithOffset(b.range, offset, ap);
+    const Kinematics k1 = integrate({cur.x[0], cur.y[0], cur.theta[0], cur.v[0]}, a, b.lane_keeping_yaw_rate, ap.dt_s);
+    max_turn = std::max(max_turn, std::abs(b.lane_keeping_yaw_rate));
+    next.x[0] = k1.x;
+    next.y[0] = k1.y;
+    next.theta[0] = std::abs(k1.theta) < std::numbers::pi ? k1.theta : std::remainder(k1.theta, 2.0 * std::numbers::pi);
+    next.v[0] = std::max(0.0, k1.v);
+    const double moved = std::hypot(k1.x - cur.x[0], k1.y - cur.y[0]);
+    next.route_s[0] = profileProject(sc.tables.route(0, 0), k1.x, k1.y, cur.route_s[0] - moved - 2.0, cur.route_s[0] + moved + 2.0);
+    std::swap(cur, next);
+    EXPECT_NEAR(r.states[k].x, cur.x[0], 1e-9) << k;
+    EXPECT_NEAR(r.states[k].y, cur.y[0], 1e-9) << k;
+    EXPECT_NEAR(r.states[k].theta, cur.theta[0], 1e-12) << k;
+    EXPECT_NEAR(r.states[k].v, cur.v[0], 1e-12) << k;
+  }
+  EXPECT_GT(max_turn, 0.3) << "the scene must turn";
+}
+
 TEST(ActionBounds, AllWayStopTurnsLetTheAgentPastItsLineGoBeforeOneThatMustStillStop) {
   // The all-way-stop crossing: the lines are at route s = 75 on both approaches, the area about
   // 3 m beyond. V0 creeps past its line at 1.5 m/s (2 s to the area); V1 comes at 10 m/s, 12.75 m

@@ -67,4 +67,9 @@ Explanation explain(const ActionBounds& b, double accel, double offset);
 ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, const PropagateParams& p,
                           std::size_t agent, std::size_t particle);
 
+/// The same with the cosine and sine of the particle's heading given (a rollout carries them from
+/// one step's integrateTurned to the next, so that it computes no sincos of its own).
+ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, const PropagateParams& p,
+                          std::size_t agent, std::size_t particle, double cos_theta, double sin_theta);
+
 }  // namespace interplay::kernels

@@ -151,6 +151,10 @@ Kinematics integrate(const Kinematics& k, double accel, double yaw_rate, double 
 /// Inline: it runs once per agent update and rollout step.
 inline Kinematics integrateTurned(const Kinematics& k, double cos_theta, double sin_theta, double accel,
                                   double yaw_rate, double dt_s);
+/// integrateTurned that also returns the cosine and sine of the new heading (next.theta), which it
+/// computed for the position anyway.
+inline Kinematics integrateTurned(const Kinematics& k, double cos_theta, double sin_theta, double accel,
+                                  double yaw_rate, double dt_s, double& cos_next, double& sin_next);
 
 namespace integrate_detail {
 
@@ -169,7 +173,7 @@ inline double advance(const Kinematics& k, double accel, double dt_s, Kinematics
 }  // namespace integrate_detail
 
 inline Kinematics integrateTurned(const Kinematics& k, double cos_theta, double sin_theta, double accel,
-                                  double yaw_rate, double dt_s) {
+                                  double yaw_rate, double dt_s, double& cos_next, double& sin_next) {
   Kinematics next;
   const double d = yaw_rate * dt_s;
   next.theta = k.theta + d;
@@ -181,13 +185,21 @@ inline Kinematics integrateTurned(const Kinematics& k, double cos_theta, double 
     const double c = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320 + d2 * (-1.0 / 3628800)))));
     const double s =
         d * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880 + d2 * (-1.0 / 39916800))))));
-    next.x = k.x + distance * (cos_theta * c - sin_theta * s);
-    next.y = k.y + distance * (sin_theta * c + cos_theta * s);
+    cos_next = cos_theta * c - sin_theta * s;
+    sin_next = sin_theta * c + cos_theta * s;
   } else {
-    next.x = k.x + distance * std::cos(next.theta);
-    next.y = k.y + distance * std::sin(next.theta);
+    cos_next = std::cos(next.theta);
+    sin_next = std::sin(next.theta);
   }
+  next.x = k.x + distance * cos_next;
+  next.y = k.y + distance * sin_next;
   return next;
+}
+
+inline Kinematics integrateTurned(const Kinematics& k, double cos_theta, double sin_theta, double accel,
+                                  double yaw_rate, double dt_s) {
+  double cos_next = 0.0, sin_next = 0.0;
+  return integrateTurned(k, cos_theta, sin_theta, accel, yaw_rate, dt_s, cos_next, sin_next);
 }
 
 }  // namespace interplay::kernels
