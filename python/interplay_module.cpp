@@ -163,6 +163,17 @@ py::dict diagnosticsDict(const FilterDiagnostics& g) {
   d["ms_weight"] = g.ms_weight;
   d["ms_resample"] = g.ms_resample;
   d["ms_total"] = g.ms_total;
+  py::list evidence;
+  for (const RouteEvidence& e : g.route_evidence) {
+    py::dict ed;
+    ed["id"] = e.id;
+    ed["block_agents"] = e.block_agents;
+    ed["prior"] = vectorArray(e.prior);
+    ed["own"] = vectorArray(e.own);
+    ed["block"] = vectorArray(e.block);
+    evidence.append(ed);
+  }
+  d["route_evidence"] = evidence;
   d["notes"] = g.notes;
   return d;
 }

@@ -153,6 +153,19 @@ def test_time_budget_and_diagnostics():
         e.set_time_budget(-5.0)
 
 
+def test_route_evidence_with_blocked_resampling():
+    e = run(interplay.Engine(config={"preset": "fitted", "particles": 300, "route_evidence": True}, threads=1), 4)
+    its = {a["id"]: a for a in e.intentions()}
+    ev = e.diagnostics()["route_evidence"]
+    assert {x["id"] for x in ev} == set(its)
+    for x in ev:
+        n = len(its[x["id"]]["routes"])
+        for key in ("prior", "own", "block"):
+            assert x[key].shape == (n,) and abs(x[key].sum() - 1.0) < 1e-9
+        assert x["block_agents"] >= 1
+    assert run(interplay.Engine(config={"preset": "fitted", "particles": 300}, threads=1), 4).diagnostics()["route_evidence"] == []
+
+
 def test_model_option_runs_lane_cv():
     e = run(interplay.Engine("builtin:intersection4", model="lane-cv"), 4)
     assert e.model == "lane-cv" and e.particles == 0

@@ -310,7 +310,7 @@ TEST(Config, RoundTripOfAModifiedConfiguration) {
 
 TEST(Config, ToJsonWritesEveryKey) {
   const nlohmann::json j = nlohmann::json::parse(toJson(FilterConfig{}));
-  EXPECT_EQ(j.size(), 1u + 18u + 1u + 3u);  // preset, 18 scalars, action, 3 sigma groups
+  EXPECT_EQ(j.size(), 1u + 19u + 1u + 3u);  // preset, 19 scalars, action, 3 sigma groups
   EXPECT_EQ(j.at("action").size(), 30u);
   for (const char* group : {"process_noise", "measurement_noise", "initial_noise"}) {
     EXPECT_EQ(j.at(group).size(), 4u) << group;

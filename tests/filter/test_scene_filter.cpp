@@ -566,3 +566,70 @@ TEST(SceneFilter, ManeuverHorizonLeavesFarConflictsToTheRuleAndGapAcceptanceLets
   EXPECT_GT(waits_share, 0.5) << "the rule: V0 waits for V1";
   EXPECT_LT(goes_share, 0.05) << "gap acceptance: V0 goes first";
 }
+
+TEST(SceneFilter, RouteEvidenceSeparatesAnAgentsOwnLikelihoodFromItsBlocks) {
+  // The all-way-stop crossing with a right turn off the eastbound approach (lanes 1 -> 7 -> 8): the
+  // eastbound vehicle has two routes, both crossing the northbound lane, so the two vehicles
+  // negotiate with each other and are resampled as one block.
+  const auto map = std::make_shared<const Map>(parseJsonMap(R"({"format": "interplay-map", "version": 1, "lanes": [
+      {"id": 1, "successors": [2, 7], "centerline": [[-80, 0], [-5, 0]], "width_m": 3.5},
+      {"id": 2, "successors": [3], "centerline": [[-5, 0], [5, 0]], "width_m": 3.5},
+      {"id": 3, "centerline": [[5, 0], [120, 0]], "width_m": 3.5},
+      {"id": 7, "successors": [8], "centerline": [[-5, 0], [-2, -1], [-1, -5]], "width_m": 3.5},
+      {"id": 8, "centerline": [[-1, -5], [-1, -80]], "width_m": 3.5},
+      {"id": 4, "successors": [5], "centerline": [[0, -80], [0, -5]], "width_m": 3.5},
+      {"id": 5, "successors": [6], "centerline": [[0, -5], [0, 5]], "width_m": 3.5},
+      {"id": 6, "centerline": [[0, 5], [0, 120]], "width_m": 3.5}],
+    "rules": [{"id": 900, "type": "all_way_stop", "lanes": [1, 4]}]})", "all_way_stop_with_turn"));
+  const std::vector<ScriptedAgent> script{{1, routeOf(*map, {1, 2, 3}), [](double t) { return 50.0 + 5.0 * t; }},
+                                          {2, routeOf(*map, {4, 5, 6}), [](double t) { return 52.0 + 5.0 * t; }}};
+  FilterConfig blocked = precise();
+  blocked.blocked_resampling = true;
+  blocked.route_evidence = true;
+  FilterConfig joint_cfg = precise();
+  joint_cfg.route_evidence = true;
+  FilterConfig off = blocked;
+  off.route_evidence = false;
+  SceneFilter f(map, blocked), joint(map, joint_cfg), quiet(map, off);
+  std::size_t shared_blocks = 0;
+  double own_vs_block = 0.0;
+  for (int k = 0; 0.2 * k <= 4.0 + 1e-9; ++k) {
+    const auto ms = test::measure(script, 0.2 * k);
+    f.update(0.2 * k, ms);
+    joint.update(0.2 * k, ms);
+    quiet.update(0.2 * k, ms);
+    EXPECT_TRUE(joint.diagnostics().route_evidence.empty()) << "joint resampling has no blocks";
+    EXPECT_TRUE(quiet.diagnostics().route_evidence.empty()) << "off by default";
+    EXPECT_EQ(quiet.intentions()[0].routes[1].probability, f.intentions()[0].routes[1].probability)
+        << "recording the evidence changes nothing";
+    const auto it = f.intentions();
+    ASSERT_EQ(f.diagnostics().route_evidence.size(), 2u);
+    for (const RouteEvidence& e : f.diagnostics().route_evidence) {
+      const auto agent = std::find_if(it.begin(), it.end(), [&](const AgentIntention& a) { return a.id == e.id; });
+      ASSERT_NE(agent, it.end());
+      ASSERT_EQ(e.prior.size(), agent->routes.size());
+      ASSERT_EQ(e.own.size(), agent->routes.size());
+      ASSERT_EQ(e.block.size(), agent->routes.size());
+      double sp = 0.0, so = 0.0, sb = 0.0;
+      for (std::size_t r = 0; r < e.block.size(); ++r) {
+        sp += e.prior[r];
+        so += e.own[r];
+        sb += e.block[r];
+        // The intentions are read from the particles resampled by the block's weights.
+        EXPECT_NEAR(agent->routes[r].probability, e.block[r], 0.05) << "agent " << e.id << " route " << r;
+      }
+      EXPECT_NEAR(sp, 1.0, 1e-9);
+      EXPECT_NEAR(so, 1.0, 1e-9);
+      EXPECT_NEAR(sb, 1.0, 1e-9);
+      if (e.block_agents == 1) {
+        EXPECT_EQ(e.own, e.block);
+      }
+      if (e.block_agents == 2 && e.id == 1) {
+        ++shared_blocks;
+        for (std::size_t r = 0; r < e.block.size(); ++r) own_vs_block = std::max(own_vs_block, std::abs(e.own[r] - e.block[r]));
+      }
+    }
+  }
+  EXPECT_GT(shared_blocks, 0u) << "the two vehicles must share a block";
+  EXPECT_GT(own_vs_block, 1e-6) << "the northbound vehicle's measurement says something about the eastbound's route";
+}

@@ -37,6 +37,7 @@ void forEachTopLevelScalar(Target& c, Visit&& visit) {
   visit("maneuver_horizon_s", c.maneuver_horizon_s);
   visit("agent_timeout_s", c.agent_timeout_s);
   visit("maneuvers", c.maneuvers);
+  visit("route_evidence", c.route_evidence);
   visit("rollout_from_measurement", c.rollout_from_measurement);
   visit("likelihood_power", c.likelihood_power);
   visit("blocked_resampling", c.blocked_resampling);

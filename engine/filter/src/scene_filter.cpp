@@ -82,6 +82,7 @@ void SceneFilter::Impl::update(double t_s, std::span<const Measurement> ms) {
   validate(t_s, ms);
   const auto t_start = Clock::now();
   diag.notes.clear();
+  diag.route_evidence.clear();
   diag.reinjected = 0;
   const std::size_t steps = initialised ? static_cast<std::size_t>(std::round((t_s - t_last) / cfg.action.dt_s)) : 0;
   arena.execute([&] { step_(t_s, ms, steps); });
@@ -299,6 +300,7 @@ void SceneFilter::Impl::weightAndResampleBlocked(double t_s, const std::vector<k
       kernels::normalizeLogWeights(block_log_w);
     }
     diag.ess = std::min(diag.ess, kernels::effectiveSampleSize(block_log_w));
+    if (cfg.route_evidence) recordRouteEvidence(block, z, sigma);
     const auto t1 = Clock::now();
     // The block's own draw: the agent key of the first slot, offset so that it never meets the
     // joint resampling's stream (agent 0) or the particle-count change's (0xfffffffe).
@@ -321,6 +323,70 @@ void SceneFilter::Impl::weightAndResampleBlocked(double t_s, const std::vector<k
   scratch = store;
   joint_source = &scratch;
   diag.ms_resample = ms_resample + msSince(t3);
+}
+
+// Diagnostics of blocked resampling: each measured agent's route marginal before the weights,
+// under its own likelihood only, and under its block's normalised weights (block_log_w). Agents
+// with one route get {1} without any work; the block's weights are exponentiated once.
+void SceneFilter::Impl::recordRouteEvidence(const std::vector<std::uint32_t>& block,
+                                            const std::vector<kernels::AgentMeasurement>& z,
+                                            const kernels::MeasurementSigma& sigma) {
+  const std::size_t n = N();
+  // Per route of agent a: the sum of w over its particles, normalised (w: weights, not logs).
+  const auto marginal = [&](const AgentTrack& a, const std::vector<double>& w) {
+    std::vector<double> m(a.routes.size(), 0.0);
+    for (std::size_t p = 0; p < n; ++p) {
+      const std::uint16_t k = store.route[store.at(a.slot, p)];
+      if (k < m.size()) m[k] += w[p];
+    }
+    double sum = 0.0;
+    for (double x : m) sum += x;
+    if (sum > 0.0)
+      for (double& x : m) x /= sum;
+    return m;
+  };
+  // Normalised log weights to weights; false (and w untouched) when their total is zero.
+  const auto weights = [&](std::vector<double>& log_w, std::vector<double>& w) {
+    if (!std::isfinite(kernels::normalizeLogWeights(log_w))) return false;
+    w.resize(n);
+    for (std::size_t p = 0; p < n; ++p) w[p] = std::exp(log_w[p]);
+    return true;
+  };
+  evidence_log_w.resize(n);
+  bool have_block = false, have_prior = false;
+  for (const std::uint32_t slot : block) {
+    if (!z[slot].present) continue;
+    const AgentTrack* a = nullptr;
+    for (const AgentTrack& t : agents)
+      if (t.slot == slot) a = &t;
+    if (a == nullptr || a->routes.empty()) continue;
+    RouteEvidence e;
+    e.id = a->id;
+    e.block_agents = block.size();
+    if (a->routes.size() == 1) {
+      e.prior = e.own = e.block = {1.0};
+      diag.route_evidence.push_back(std::move(e));
+      continue;
+    }
+    if (!have_block) {
+      evidence_w_block.resize(n);
+      for (std::size_t p = 0; p < n; ++p) evidence_w_block[p] = std::exp(block_log_w[p]);
+      kernels::blockLogWeights(store, z, sigma, cfg.likelihood_power, {}, evidence_log_w);  // the weights before
+      have_prior = weights(evidence_log_w, evidence_w_prior);
+      have_block = true;
+    }
+    e.block = marginal(*a, evidence_w_block);
+    e.prior = have_prior ? marginal(*a, evidence_w_prior)
+                         : std::vector<double>(a->routes.size(), 1.0 / static_cast<double>(a->routes.size()));
+    if (block.size() == 1) {
+      e.own = e.block;
+    } else {
+      const std::uint32_t own[1] = {slot};
+      kernels::blockLogWeights(store, z, sigma, cfg.likelihood_power, own, evidence_log_w);
+      e.own = weights(evidence_log_w, evidence_w_own) ? marginal(*a, evidence_w_own) : e.prior;
+    }
+    diag.route_evidence.push_back(std::move(e));
+  }
 }
 
 // Systematic resampling of the current particles to a new count; the agent 0xfffffffe stream of

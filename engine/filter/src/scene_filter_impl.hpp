@@ -91,6 +91,8 @@ struct SceneFilter::Impl {
   // Blocked resampling: per agent slot its row of ancestors (K * N), and one block's log weights.
   std::vector<std::uint32_t> agent_ancestors;
   std::vector<double> block_log_w;
+  // recordRouteEvidence: log weights, and the block's, the prior's and one agent's own weights.
+  std::vector<double> evidence_log_w, evidence_w_block, evidence_w_prior, evidence_w_own;
 
   Impl(std::shared_ptr<const Map> m, FilterConfig c)
       : map(std::move(m)), cfg(std::move(c)),
@@ -117,6 +119,8 @@ struct SceneFilter::Impl {
   void weightAndResampleBlocked(double t_s, const std::vector<kernels::AgentMeasurement>& z,
                                 const kernels::MeasurementSigma& sigma);
   std::vector<std::vector<std::uint32_t>> resamplingBlocks() const;
+  void recordRouteEvidence(const std::vector<std::uint32_t>& block, const std::vector<kernels::AgentMeasurement>& z,
+                           const kernels::MeasurementSigma& sigma);
 
   // route_hypotheses.cpp: route hypotheses (search, continuation s_r, rejuvenation) and the tables.
   LaneMatchOptions matchOptions() const;

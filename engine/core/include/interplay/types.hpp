@@ -108,6 +108,18 @@ struct Combination {
   double probability = 0.0;
 };
 
+/// Where one agent's route evidence came from in the last update's blocked resampling
+/// (FilterConfig::blocked_resampling): its route marginal before the weights, weighted by the
+/// likelihood of its own measurement only, and by its block's (its own and the block's other
+/// agents' measurements), the one it was resampled by. `block` minus `own` is what the other agents'
+/// measurements said about this agent's route through the passing orders they share.
+struct RouteEvidence {
+  AgentId id = 0;
+  std::size_t block_agents = 1;  ///< agents in its block (1: own and block are the same)
+  /// Per route, in the order of AgentIntention::routes; each sums to 1.
+  std::vector<double> prior, own, block;
+};
+
 /// What the last update did.
 struct FilterDiagnostics {
   std::uint64_t step = 0;
@@ -132,6 +144,9 @@ struct FilterDiagnostics {
   /// the largest; ess is then the smallest block's. 1 and all agents for joint resampling.
   std::size_t resampling_blocks = 0;
   std::size_t largest_block_agents = 0;
+  /// Blocked resampling only: per measured agent with routes, where its route evidence came from
+  /// this step (empty with joint resampling).
+  std::vector<RouteEvidence> route_evidence;
   double ms_hypotheses = 0.0, ms_propagate = 0.0, ms_weight = 0.0, ms_resample = 0.0, ms_total = 0.0;
   std::vector<std::string> notes;         ///< recoveries of this step, in words
 };

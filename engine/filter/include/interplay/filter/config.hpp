@@ -41,6 +41,10 @@ struct FilterConfig {
   double maneuver_horizon_s = 0.0;
   double agent_timeout_s = 1.0;                ///< an agent unmeasured this long is removed
   bool maneuvers = true;                       ///< false: one maneuver per agent (no passing orders)
+  /// Diagnostics: with blocked resampling, record where each agent's route evidence came from
+  /// (FilterDiagnostics::route_evidence). Costs one more weighting of a block per agent in blocks of
+  /// two or more, and exponentials per particle; off by default.
+  bool route_evidence = false;
   /// Where rollouts start: false (the paper) from each combination's weighted mean state; true from
   /// each agent's measurement of the last update (the combination still sets routes and maneuvers),
   /// for precise sensors, where the particle mean lags the measurement.
