@@ -22,7 +22,7 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
 }
 
 ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, const PropagateParams& p,
-                          std::size_t i, std::size_t n, double c, double sn) {
+                          std::size_t i, std::size_t n, double cos_theta, double sin_theta) {
   const ActionParams& ap = p.action;
   ActionBounds b;
   b.vehicle_max = ap.accel_max_mps2;
@@ -178,6 +178,7 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
   }
   const double dx = tx - in.x[idx], dy = ty - in.y[idx];
   const double dist2 = dx * dx + dy * dy;
+  const double c = cos_theta, sn = sin_theta;
   b.heading_cos = c;
   b.heading_sin = sn;
   if (dist2 > 1e-12) {
