@@ -116,9 +116,9 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
           // The all-way stop's turn: an agent that still has to stop at its line (farther than
           // stopped_distance from it, as the stop line's bound counts) comes after one that has
           // stopped there or passed it. Otherwise first come, first served.
-          const bool i_waits = ce.own_line - front > ap.stopped_distance_m;
-          const bool j_waits = ce.other_line - (sj + half_j) > ap.stopped_distance_m;
-          if (i_waits != j_waits && ap.all_way_stop_turns) {
+          const bool i_waits = ap.all_way_stop_turns && ce.own_line - front > ap.stopped_distance_m;
+          const bool j_waits = ap.all_way_stop_turns && ce.other_line - (sj + half_j) > ap.stopped_distance_m;
+          if (i_waits != j_waits) {
             before = j_waits;
           } else {
             const double t_i = std::max(d_entry, 0.0) / std::max(v, 0.1);

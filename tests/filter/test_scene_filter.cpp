@@ -571,16 +571,7 @@ TEST(SceneFilter, RouteEvidenceSeparatesAnAgentsOwnLikelihoodFromItsBlocks) {
   // The all-way-stop crossing with a right turn off the eastbound approach (lanes 1 -> 7 -> 8): the
   // eastbound vehicle has two routes, both crossing the northbound lane, so the two vehicles
   // negotiate with each other and are resampled as one block.
-  const auto map = std::make_shared<const Map>(parseJsonMap(R"({"format": "interplay-map", "version": 1, "lanes": [
-      {"id": 1, "successors": [2, 7], "centerline": [[-80, 0], [-5, 0]], "width_m": 3.5},
-      {"id": 2, "successors": [3], "centerline": [[-5, 0], [5, 0]], "width_m": 3.5},
-      {"id": 3, "centerline": [[5, 0], [120, 0]], "width_m": 3.5},
-      {"id": 7, "successors": [8], "centerline": [[-5, 0], [-2, -1], [-1, -5]], "width_m": 3.5},
-      {"id": 8, "centerline": [[-1, -5], [-1, -80]], "width_m": 3.5},
-      {"id": 4, "successors": [5], "centerline": [[0, -80], [0, -5]], "width_m": 3.5},
-      {"id": 5, "successors": [6], "centerline": [[0, -5], [0, 5]], "width_m": 3.5},
-      {"id": 6, "centerline": [[0, 5], [0, 120]], "width_m": 3.5}],
-    "rules": [{"id": 900, "type": "all_way_stop", "lanes": [1, 4]}]})", "all_way_stop_with_turn"));
+  const auto map = std::make_shared<const Map>(test::allWayStopCrossing(80, 120, true));
   const std::vector<ScriptedAgent> script{{1, routeOf(*map, {1, 2, 3}), [](double t) { return 50.0 + 5.0 * t; }},
                                           {2, routeOf(*map, {4, 5, 6}), [](double t) { return 52.0 + 5.0 * t; }}};
   FilterConfig blocked = precise();

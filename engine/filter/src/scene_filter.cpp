@@ -371,7 +371,7 @@ void SceneFilter::Impl::recordRouteEvidence(const std::vector<std::uint32_t>& bl
     if (!have_block) {
       evidence_w_block.resize(n);
       for (std::size_t p = 0; p < n; ++p) evidence_w_block[p] = std::exp(block_log_w[p]);
-      kernels::blockLogWeights(store, z, sigma, cfg.likelihood_power, {}, evidence_log_w);  // the weights before
+      std::copy_n(store.log_weight.begin(), n, evidence_log_w.begin());  // the weights before
       have_prior = weights(evidence_log_w, evidence_w_prior);
       have_block = true;
     }
