@@ -7,6 +7,7 @@
 #include "interplay/predict/baselines.hpp"
 #include "interplay/predict/mode_variants.hpp"
 
+#include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
 
@@ -347,27 +348,37 @@ ScenePrediction ScenePredictor::predictJoint(const PredictOptions& options) cons
   pp.maneuvers = cfg.maneuvers;
   std::vector<kernels::RolloutResult> results(chosen.size());
   tbb::task_arena arena(cfg.threads == 0 ? tbb::task_arena::automatic : static_cast<int>(cfg.threads));
+  // Every rollout starts from a blank one-particle store; a range of combinations copies it into
+  // the same two stores (a copy of equal size allocates nothing) instead of allocating their
+  // fields per combination.
+  const kernels::ParticleStore blank(K, 1);
   arena.execute([&] {
-    tbb::parallel_for(std::size_t{0}, chosen.size(), [&](std::size_t c) {
-      const CombinationState& cs = states[chosen[c]];
-      kernels::ParticleStore start(K, 1), scratch(K, 1);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chosen.size()),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+      kernels::ParticleStore start = blank, scratch = blank;
       std::vector<kernels::ManeuverBits> known(K, 0);
-      loadRolloutStart(cs, start, known);
-      for (const auto& a : cs.agents) {
-        const auto& z = measured[a.slot];
-        if (!z) continue;
-        const std::size_t q = start.at(a.slot, 0);
-        start.x[q] = z->x;
-        start.y[q] = z->y;
-        start.theta[q] = z->theta;
-        start.v[q] = z->v;
-        start.accel[q] = rates[a.slot].valid ? rates[a.slot].accel_mps2 : 0.0;
-        start.yaw_rate[q] = rates[a.slot].valid ? rates[a.slot].yaw_rate_rps : 0.0;
-        if (a.route >= 0) start.route_s[q] = measured_s[a.slot][static_cast<std::size_t>(a.route)];
+      for (std::size_t c = range.begin(); c != range.end(); ++c) {
+        const CombinationState& cs = states[chosen[c]];
+        start = blank;
+        scratch = blank;
+        std::fill(known.begin(), known.end(), kernels::ManeuverBits{0});
+        loadRolloutStart(cs, start, known);
+        for (const auto& a : cs.agents) {
+          const auto& z = measured[a.slot];
+          if (!z) continue;
+          const std::size_t q = start.at(a.slot, 0);
+          start.x[q] = z->x;
+          start.y[q] = z->y;
+          start.theta[q] = z->theta;
+          start.v[q] = z->v;
+          start.accel[q] = rates[a.slot].valid ? rates[a.slot].accel_mps2 : 0.0;
+          start.yaw_rate[q] = rates[a.slot].valid ? rates[a.slot].yaw_rate_rps : 0.0;
+          if (a.route >= 0) start.route_s[q] = measured_s[a.slot][static_cast<std::size_t>(a.route)];
+        }
+        kernels::PropagateParams p = pp;
+        p.maneuver_known = known.data();
+        results[c] = kernels::rollout(start, scratch, tables, p, steps, fixed);
       }
-      kernels::PropagateParams p = pp;
-      p.maneuver_known = known.data();
-      results[c] = kernels::rollout(start, scratch, tables, p, steps, fixed);
     });
   });
 
@@ -389,6 +400,7 @@ ScenePrediction ScenePredictor::predictJoint(const PredictOptions& options) cons
     for (std::size_t q = 0; q < cs.agents.size(); ++q) {
       const auto& a = cs.agents[q];
       std::vector<TrajectoryPoint> traj;
+      traj.reserve(steps);
       for (std::size_t k = 1; k <= steps; ++k) {
         const kernels::Kinematics& st = r.states[a.slot * steps + k - 1];
         traj.push_back({t0 + static_cast<double>(k) * dt, st.x, st.y, st.theta, st.v});
@@ -415,6 +427,7 @@ ScenePrediction ScenePredictor::predictJoint(const PredictOptions& options) cons
       if (w > it->best_w) {
         it->best_w = w;
         it->mode.explanation.clear();
+        it->mode.explanation.reserve(steps);
         for (std::size_t k = 0; k < steps; ++k)
           it->mode.explanation.push_back(explanationOf(r.explanation[a.slot * steps + k], slot_id));
       }
