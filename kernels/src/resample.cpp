@@ -297,4 +297,58 @@ void gatherAgentParticles(const ParticleStore& src, std::span<const std::uint32_
   gatherRows(src, [&](std::size_t k) { return ancestors.data() + k * n; }, dst);
 }
 
+void nestedSystematicResample(std::span<const std::uint32_t> class_of, std::span<const std::uint32_t> joint,
+                              std::span<const double> own_log_w, std::span<const double> u0,
+                              std::span<std::uint32_t> out) {
+  const std::size_t n = class_of.size(), classes = u0.size();
+  if (joint.size() != n || own_log_w.size() != n || out.size() != n)
+    throw std::invalid_argument("nestedSystematicResample: " + std::to_string(n) + " classes, " +
+                                std::to_string(joint.size()) + " joint ancestors, " + std::to_string(own_log_w.size()) +
+                                " weights and " + std::to_string(out.size()) + " outputs");
+  if (n > std::numeric_limits<std::uint32_t>::max())
+    throw std::invalid_argument("nestedSystematicResample: more particles than 32-bit ancestor indices");
+  for (std::size_t p = 0; p < n; ++p) {
+    if (class_of[p] >= classes)
+      throw std::invalid_argument("nestedSystematicResample: particle " + std::to_string(p) + " has class " +
+                                  std::to_string(class_of[p]) + " of " + std::to_string(classes));
+    if (joint[p] >= n)
+      throw std::invalid_argument("nestedSystematicResample: joint ancestor " + std::to_string(joint[p]) +
+                                  " of " + std::to_string(n) + " particles");
+  }
+  // Counting sorts: the members of each class and the new particles of each class, in index order.
+  std::vector<std::uint32_t> member_begin(classes + 1, 0), new_begin(classes + 1, 0), members(n), fresh(n);
+  for (std::size_t p = 0; p < n; ++p) {
+    ++member_begin[class_of[p] + 1];
+    ++new_begin[class_of[joint[p]] + 1];
+  }
+  for (std::size_t c = 0; c < classes; ++c) {
+    member_begin[c + 1] += member_begin[c];
+    new_begin[c + 1] += new_begin[c];
+  }
+  {
+    std::vector<std::uint32_t> m(member_begin.begin(), member_begin.end() - 1), f(new_begin.begin(), new_begin.end() - 1);
+    for (std::size_t p = 0; p < n; ++p) {
+      members[m[class_of[p]]++] = static_cast<std::uint32_t>(p);
+      fresh[f[class_of[joint[p]]]++] = static_cast<std::uint32_t>(p);
+    }
+  }
+  std::copy(joint.begin(), joint.end(), out.begin());
+  std::vector<double> log_w;
+  std::vector<std::uint32_t> draw;
+  for (std::size_t c = 0; c < classes; ++c) {
+    const std::size_t draws = new_begin[c + 1] - new_begin[c];
+    if (draws == 0) continue;
+    if (!(u0[c] >= 0.0 && u0[c] < 1.0))
+      throw std::invalid_argument("nestedSystematicResample: u0 = " + std::to_string(u0[c]) + " of class " +
+                                  std::to_string(c) + " is not in [0, 1)");
+    const std::size_t begin = member_begin[c], size = member_begin[c + 1] - begin;
+    log_w.resize(size);
+    for (std::size_t j = 0; j < size; ++j) log_w[j] = own_log_w[members[begin + j]];
+    if (!std::isfinite(normalizeLogWeights(log_w))) continue;  // no own weight here: the joint draw stays
+    draw.resize(draws);
+    systematicResample(log_w, u0[c], draw);
+    for (std::size_t k = 0; k < draws; ++k) out[fresh[new_begin[c] + k]] = members[begin + draw[k]];
+  }
+}
+
 }  // namespace interplay::kernels

@@ -49,6 +49,8 @@ void expectSame(const FilterConfig& a, const FilterConfig& b) {
   EXPECT_EQ(a.threads, b.threads);
   EXPECT_EQ(a.likelihood_power, b.likelihood_power);
   EXPECT_EQ(a.blocked_resampling, b.blocked_resampling);
+  EXPECT_EQ(a.nested_resampling, b.nested_resampling);
+  EXPECT_EQ(a.route_evidence, b.route_evidence);
   EXPECT_EQ(a.maneuver_horizon_s, b.maneuver_horizon_s);
   EXPECT_EQ(a.standing_start_rate_per_s, b.standing_start_rate_per_s);
   EXPECT_EQ(a.mode_speed_spread_mps2, b.mode_speed_spread_mps2);
@@ -77,6 +79,7 @@ void expectSame(const FilterConfig& a, const FilterConfig& b) {
   EXPECT_EQ(x.curve_brake_max_mps2, y.curve_brake_max_mps2);
   EXPECT_EQ(x.interactions, y.interactions);
   EXPECT_EQ(x.gap_acceptance, y.gap_acceptance);
+  EXPECT_EQ(x.all_way_stop_turns, y.all_way_stop_turns);
   EXPECT_EQ(x.rollout_sigma_factor, y.rollout_sigma_factor);
   EXPECT_EQ(x.sampling_sigma_factor, y.sampling_sigma_factor);
   EXPECT_EQ(x.desired_speed_factor, y.desired_speed_factor);
@@ -109,6 +112,8 @@ FilterConfig everythingChanged() {
   c.threads = 7;
   c.likelihood_power = 0.125;
   c.blocked_resampling = true;
+  c.nested_resampling = true;
+  c.route_evidence = true;
   c.maneuver_horizon_s = 4.5;
   c.standing_start_rate_per_s = 0.3;
   c.mode_speed_spread_mps2 = 0.45;
@@ -137,6 +142,7 @@ FilterConfig everythingChanged() {
   a.curve_brake_max_mps2 = 2.5;
   a.interactions = true;
   a.gap_acceptance = true;
+  a.all_way_stop_turns = true;
   a.rollout_sigma_factor = 0.25;
   a.sampling_sigma_factor = 0.4;
   a.desired_speed_factor = 1.3;
@@ -310,7 +316,7 @@ TEST(Config, RoundTripOfAModifiedConfiguration) {
 
 TEST(Config, ToJsonWritesEveryKey) {
   const nlohmann::json j = nlohmann::json::parse(toJson(FilterConfig{}));
-  EXPECT_EQ(j.size(), 1u + 19u + 1u + 3u);  // preset, 19 scalars, action, 3 sigma groups
+  EXPECT_EQ(j.size(), 1u + 20u + 1u + 3u);  // preset, 20 scalars, action, 3 sigma groups
   EXPECT_EQ(j.at("action").size(), 30u);
   for (const char* group : {"process_noise", "measurement_noise", "initial_noise"}) {
     EXPECT_EQ(j.at(group).size(), 4u) << group;

@@ -473,54 +473,60 @@ TEST(SceneFilter, BlockedResamplingKeepsPassingOrdersConsistentAndIsBitIdentical
     script.push_back({next++, routeOf(*map, {4, 5, 6}), [=](double t) { return s0 + 5.0 * t; }});
   }
   script.push_back({next++, routeOf(*map, {1, 2, 3}), [](double t) { return 110.0 + 5.0 * t; }});
-  FilterConfig one = precise(), two = precise();
-  one.blocked_resampling = two.blocked_resampling = true;
-  one.threads = 1;
-  two.threads = 2;
-  SceneFilter a(map, one), b(map, two);
-  std::size_t mutual_pairs = 0, max_blocks = 0;
-  for (int k = 0; 0.2 * k <= 6.0 + 1e-9; ++k) {
-    const auto ms = test::measure(script, 0.2 * k);
-    a.update(0.2 * k, ms);
-    b.update(0.2 * k, ms);
-    max_blocks = std::max(max_blocks, a.diagnostics().resampling_blocks);
-    // Agents that hold orders about each other are in one block: in every particle their orders
-    // are opposite (one passes first).
-    const auto it = a.intentions();
-    const auto& p = a.particles();
-    const auto slotOf = [&](AgentId id) { return static_cast<std::size_t>(id - 1); };  // first come, first slot
-    for (const AgentIntention& x : it)
-      for (const AgentIntention& y : it) {
-        if (x.id >= y.id) continue;
-        bool x_about_y = false, y_about_x = false;
-        for (const ManeuverBelief& m : x.maneuvers)
-          for (const PassingOrder& o : m.orders) x_about_y = x_about_y || o.other == y.id;
-        for (const ManeuverBelief& m : y.maneuvers)
-          for (const PassingOrder& o : m.orders) y_about_x = y_about_x || o.other == x.id;
-        if (!x_about_y || !y_about_x) continue;
-        ++mutual_pairs;
-        const std::size_t sx = slotOf(x.id), sy = slotOf(y.id);
-        std::size_t contradictions = 0;
-        for (std::size_t n = 0; n < p.particles(); ++n) {
-          const bool xb = (p.maneuver[p.at(sx, n)] >> sy) & 1u, yb = (p.maneuver[p.at(sy, n)] >> sx) & 1u;
-          contradictions += xb == yb ? 1 : 0;
+  // Nested resampling redraws each agent within the particles holding the same orders: the same
+  // invariants hold.
+  for (const bool nested : {false, true}) {
+    SCOPED_TRACE(nested ? "nested resampling" : "block drawn jointly");
+    FilterConfig one = precise(), two = precise();
+    one.blocked_resampling = two.blocked_resampling = true;
+    one.nested_resampling = two.nested_resampling = nested;
+    one.threads = 1;
+    two.threads = 2;
+    SceneFilter a(map, one), b(map, two);
+    std::size_t mutual_pairs = 0, max_blocks = 0;
+    for (int k = 0; 0.2 * k <= 6.0 + 1e-9; ++k) {
+      const auto ms = test::measure(script, 0.2 * k);
+      a.update(0.2 * k, ms);
+      b.update(0.2 * k, ms);
+      max_blocks = std::max(max_blocks, a.diagnostics().resampling_blocks);
+      // Agents that hold orders about each other are in one block: in every particle their orders
+      // are opposite (one passes first).
+      const auto it = a.intentions();
+      const auto& p = a.particles();
+      const auto slotOf = [&](AgentId id) { return static_cast<std::size_t>(id - 1); };  // first come, first slot
+      for (const AgentIntention& x : it)
+        for (const AgentIntention& y : it) {
+          if (x.id >= y.id) continue;
+          bool x_about_y = false, y_about_x = false;
+          for (const ManeuverBelief& m : x.maneuvers)
+            for (const PassingOrder& o : m.orders) x_about_y = x_about_y || o.other == y.id;
+          for (const ManeuverBelief& m : y.maneuvers)
+            for (const PassingOrder& o : m.orders) y_about_x = y_about_x || o.other == x.id;
+          if (!x_about_y || !y_about_x) continue;
+          ++mutual_pairs;
+          const std::size_t sx = slotOf(x.id), sy = slotOf(y.id);
+          std::size_t contradictions = 0;
+          for (std::size_t n = 0; n < p.particles(); ++n) {
+            const bool xb = (p.maneuver[p.at(sx, n)] >> sy) & 1u, yb = (p.maneuver[p.at(sy, n)] >> sx) & 1u;
+            contradictions += xb == yb ? 1 : 0;
+          }
+          EXPECT_EQ(contradictions, 0u) << "agents " << x.id << " and " << y.id << " at t = " << 0.2 * k;
         }
-        EXPECT_EQ(contradictions, 0u) << "agents " << x.id << " and " << y.id << " at t = " << 0.2 * k;
-      }
+    }
+    EXPECT_GT(mutual_pairs, 0u) << "the scene must have agents that negotiate with each other";
+    EXPECT_GT(max_blocks, 1u) << "and agents resampled apart";
+    const auto& pa = a.particles();
+    const auto& pb = b.particles();
+    EXPECT_EQ(0, std::memcmp(pa.x.data(), pb.x.data(), pa.x.size() * sizeof(double)));
+    EXPECT_EQ(0, std::memcmp(pa.v.data(), pb.v.data(), pa.v.size() * sizeof(double)));
+    EXPECT_EQ(pa.route, pb.route);
+    EXPECT_EQ(pa.maneuver, pb.maneuver);
+    EXPECT_EQ(a.diagnostics().ess, b.diagnostics().ess);
+    const auto ia = a.intentions(), ib = b.intentions();
+    for (std::size_t q = 0; q < ia.size(); ++q)
+      for (std::size_t k = 0; k < ia[q].routes.size(); ++k)
+        EXPECT_EQ(ia[q].routes[k].probability, ib[q].routes[k].probability);
   }
-  EXPECT_GT(mutual_pairs, 0u) << "the scene must have agents that negotiate with each other";
-  EXPECT_GT(max_blocks, 1u) << "and agents resampled apart";
-  const auto& pa = a.particles();
-  const auto& pb = b.particles();
-  EXPECT_EQ(0, std::memcmp(pa.x.data(), pb.x.data(), pa.x.size() * sizeof(double)));
-  EXPECT_EQ(0, std::memcmp(pa.v.data(), pb.v.data(), pa.v.size() * sizeof(double)));
-  EXPECT_EQ(pa.route, pb.route);
-  EXPECT_EQ(pa.maneuver, pb.maneuver);
-  EXPECT_EQ(a.diagnostics().ess, b.diagnostics().ess);
-  const auto ia = a.intentions(), ib = b.intentions();
-  for (std::size_t q = 0; q < ia.size(); ++q)
-    for (std::size_t k = 0; k < ia[q].routes.size(); ++k)
-      EXPECT_EQ(ia[q].routes[k].probability, ib[q].routes[k].probability);
 }
 
 TEST(SceneFilter, ManeuverHorizonLeavesFarConflictsToTheRuleAndGapAcceptanceLetsTheYieldingAgentGo) {
@@ -567,13 +573,23 @@ TEST(SceneFilter, ManeuverHorizonLeavesFarConflictsToTheRuleAndGapAcceptanceLets
   EXPECT_LT(goes_share, 0.05) << "gap acceptance: V0 goes first";
 }
 
+namespace {
+
+// The all-way-stop crossing with a right turn off the eastbound approach (lanes 1 -> 7 -> 8): the
+// eastbound vehicle (1) has two routes, both crossing the northbound lane, so the two vehicles
+// negotiate with each other and are resampled as one block.
+struct SharedBlockScene {
+  std::shared_ptr<const Map> map = std::make_shared<const Map>(test::allWayStopCrossing(80, 120, true));
+  std::vector<ScriptedAgent> script{{1, routeOf(*map, {1, 2, 3}), [](double t) { return 50.0 + 5.0 * t; }},
+                                    {2, routeOf(*map, {4, 5, 6}), [](double t) { return 52.0 + 5.0 * t; }}};
+};
+
+}  // namespace
+
 TEST(SceneFilter, RouteEvidenceSeparatesAnAgentsOwnLikelihoodFromItsBlocks) {
-  // The all-way-stop crossing with a right turn off the eastbound approach (lanes 1 -> 7 -> 8): the
-  // eastbound vehicle has two routes, both crossing the northbound lane, so the two vehicles
-  // negotiate with each other and are resampled as one block.
-  const auto map = std::make_shared<const Map>(test::allWayStopCrossing(80, 120, true));
-  const std::vector<ScriptedAgent> script{{1, routeOf(*map, {1, 2, 3}), [](double t) { return 50.0 + 5.0 * t; }},
-                                          {2, routeOf(*map, {4, 5, 6}), [](double t) { return 52.0 + 5.0 * t; }}};
+  const SharedBlockScene scene;
+  const auto& map = scene.map;
+  const auto& script = scene.script;
   FilterConfig blocked = precise();
   blocked.blocked_resampling = true;
   blocked.route_evidence = true;
@@ -623,4 +639,53 @@ TEST(SceneFilter, RouteEvidenceSeparatesAnAgentsOwnLikelihoodFromItsBlocks) {
   }
   EXPECT_GT(shared_blocks, 0u) << "the two vehicles must share a block";
   EXPECT_GT(own_vs_block, 1e-6) << "the northbound vehicle's measurement says something about the eastbound's route";
+}
+
+TEST(SceneFilter, NestedResamplingKeepsThePartnersEvidenceOffAnAgentsRoute) {
+  // The eastbound vehicle has two routes and shares a block with the northbound one. Drawn
+  // jointly, its route marginal is its block's (partners' evidence included); with nested
+  // resampling it follows its own likelihood within each passing order.
+  const SharedBlockScene scene;
+  FilterConfig cfg = precise();
+  cfg.blocked_resampling = true;
+  cfg.route_evidence = true;
+  cfg.nested_resampling = true;
+  SceneFilter f(scene.map, cfg);
+  std::size_t shared = 0;
+  double to_own = 0.0, to_block = 0.0;
+  for (int k = 0; 0.2 * k <= 4.0 + 1e-9; ++k) {
+    f.update(0.2 * k, test::measure(scene.script, 0.2 * k));
+    const auto it = f.intentions();
+    for (const RouteEvidence& e : f.diagnostics().route_evidence) {
+      if (e.id != 1 || e.block_agents != 2) continue;
+      ++shared;
+      const auto agent = std::find_if(it.begin(), it.end(), [&](const AgentIntention& a) { return a.id == e.id; });
+      ASSERT_NE(agent, it.end());
+      ASSERT_EQ(agent->routes.size(), e.own.size());
+      for (std::size_t r = 0; r < e.own.size(); ++r) {
+        to_own += std::abs(agent->routes[r].probability - e.own[r]);
+        to_block += std::abs(agent->routes[r].probability - e.block[r]);
+      }
+    }
+  }
+  ASSERT_GT(shared, 0u) << "the two vehicles must share a block";
+  EXPECT_LT(to_own, 0.25 * to_block) << "over " << shared << " updates";  // 0.20 against 1.95 here
+}
+
+TEST(SceneFilter, NestedResamplingChangesNothingWithoutSharedBlocks) {
+  // Without passing orders every block holds one agent: nested resampling has nothing to redraw.
+  const SharedBlockScene scene;
+  FilterConfig plain = precise();
+  plain.blocked_resampling = true;
+  plain.maneuvers = false;
+  FilterConfig nested = plain;
+  nested.nested_resampling = true;
+  SceneFilter a(scene.map, plain), b(scene.map, nested);
+  for (int k = 0; 0.2 * k <= 4.0 + 1e-9; ++k) {
+    const auto ms = test::measure(scene.script, 0.2 * k);
+    a.update(0.2 * k, ms);
+    b.update(0.2 * k, ms);
+  }
+  EXPECT_EQ(a.particles().route, b.particles().route);
+  EXPECT_EQ(0, std::memcmp(a.particles().x.data(), b.particles().x.data(), a.particles().x.size() * sizeof(double)));
 }

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <limits>
 #include <optional>
+#include <random>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -554,4 +555,107 @@ TEST(Resample, AgentGatherTakesEveryAgentFromItsOwnRow) {
   rows[2 * kN + 5] = kN;
   EXPECT_THROW(gatherAgentParticles(src, rows, dst), std::invalid_argument);
   EXPECT_THROW(gatherAgentParticles(src, rows, const_cast<ParticleStore&>(src)), std::invalid_argument);
+}
+
+namespace {
+
+// Random classes, joint ancestors and own log weights for the nested draw.
+struct NestedCase {
+  std::vector<std::uint32_t> cls, joint;
+  std::vector<double> own, u0;
+};
+
+NestedCase nestedCase(std::size_t n, std::uint32_t classes, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<std::uint32_t> pick_class(0, classes - 1);
+  std::uniform_int_distribution<std::uint32_t> pick(0, static_cast<std::uint32_t>(n - 1));
+  std::normal_distribution<double> lw(0.0, 2.0);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  NestedCase c;
+  for (std::size_t p = 0; p < n; ++p) {
+    c.cls.push_back(pick_class(rng));
+    c.joint.push_back(pick(rng));
+    c.own.push_back(lw(rng));
+  }
+  std::sort(c.joint.begin(), c.joint.end());  // as a systematic draw gives them
+  for (std::uint32_t k = 0; k < classes; ++k) c.u0.push_back(u(rng));
+  return c;
+}
+
+}  // namespace
+
+TEST(NestedSystematicResample, OneClassIsTheSystematicDrawOfTheOwnWeights) {
+  NestedCase c = nestedCase(700, 1, 3);
+  std::vector<std::uint32_t> out(700), expect(700);
+  interplay::kernels::nestedSystematicResample(c.cls, c.joint, c.own, c.u0, out);
+  std::vector<double> w = c.own;
+  interplay::kernels::normalizeLogWeights(w);
+  interplay::kernels::systematicResample(w, c.u0[0], expect);
+  EXPECT_EQ(out, expect);
+}
+
+TEST(NestedSystematicResample, EveryNewParticleKeepsItsClassAndOwnWeightsDecideWithinIt) {
+  const std::size_t n = 2000;
+  const std::uint32_t classes = 5;
+  NestedCase c = nestedCase(n, classes, 11);
+  c.own[17] = -std::numeric_limits<double>::infinity();  // never drawn
+  std::vector<std::uint32_t> out(n);
+  interplay::kernels::nestedSystematicResample(c.cls, c.joint, c.own, c.u0, out);
+  std::vector<std::size_t> draws(classes, 0), offspring(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    ASSERT_LT(out[i], n);
+    EXPECT_EQ(c.cls[out[i]], c.cls[c.joint[i]]) << "new particle " << i;
+    ++draws[c.cls[c.joint[i]]];
+    ++offspring[out[i]];
+  }
+  EXPECT_EQ(offspring[17], 0u);
+  // Within a class of d draws, a member of own weight w (normalised in the class) has floor or
+  // ceil of d w offspring: the systematic draw's property.
+  std::vector<double> total(classes, 0.0);
+  for (std::size_t p = 0; p < n; ++p) total[c.cls[p]] += std::exp(c.own[p]);
+  for (std::size_t p = 0; p < n; ++p) {
+    const double expected = static_cast<double>(draws[c.cls[p]]) * std::exp(c.own[p]) / total[c.cls[p]];
+    EXPECT_GE(static_cast<double>(offspring[p]), std::floor(expected - 1e-9)) << p;
+    EXPECT_LE(static_cast<double>(offspring[p]), std::ceil(expected + 1e-9)) << p;
+  }
+  // The new particles of a class take its draw in index order.
+  for (std::size_t i = 1; i < n; ++i)
+    for (std::size_t j = i; j-- > 0;)
+      if (c.cls[c.joint[j]] == c.cls[c.joint[i]]) {
+        EXPECT_LE(out[j], out[i]);
+        break;
+      }
+}
+
+TEST(NestedSystematicResample, AClassWithoutOwnWeightKeepsTheJointDraw) {
+  NestedCase c = nestedCase(300, 3, 5);
+  for (std::size_t p = 0; p < c.cls.size(); ++p)
+    if (c.cls[p] == 1) c.own[p] = -std::numeric_limits<double>::infinity();
+  std::vector<std::uint32_t> out(300);
+  interplay::kernels::nestedSystematicResample(c.cls, c.joint, c.own, c.u0, out);
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < out.size(); ++i)
+    if (c.cls[c.joint[i]] == 1) {
+      EXPECT_EQ(out[i], c.joint[i]);
+      ++kept;
+    } else {
+      EXPECT_NE(c.cls[out[i]], 1u);
+    }
+  EXPECT_GT(kept, 0u);
+}
+
+TEST(NestedSystematicResample, RejectsInvalidInput) {
+  NestedCase c = nestedCase(10, 2, 7);
+  std::vector<std::uint32_t> out(10), short_out(9);
+  EXPECT_THROW(interplay::kernels::nestedSystematicResample(c.cls, c.joint, c.own, c.u0, short_out),
+               std::invalid_argument);
+  std::vector<double> one_u{0.5};
+  c.cls[3] = 1;
+  EXPECT_THROW(interplay::kernels::nestedSystematicResample(c.cls, c.joint, c.own, one_u, out), std::invalid_argument);
+  NestedCase d = nestedCase(10, 2, 7);
+  d.joint[0] = 10;
+  EXPECT_THROW(interplay::kernels::nestedSystematicResample(d.cls, d.joint, d.own, d.u0, out), std::invalid_argument);
+  NestedCase e = nestedCase(10, 2, 7);
+  e.u0 = {1.0, 1.0};
+  EXPECT_THROW(interplay::kernels::nestedSystematicResample(e.cls, e.joint, e.own, e.u0, out), std::invalid_argument);
 }

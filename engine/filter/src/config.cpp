@@ -41,6 +41,7 @@ void forEachTopLevelScalar(Target& c, Visit&& visit) {
   visit("rollout_from_measurement", c.rollout_from_measurement);
   visit("likelihood_power", c.likelihood_power);
   visit("blocked_resampling", c.blocked_resampling);
+  visit("nested_resampling", c.nested_resampling);
   visit("standing_start_rate_per_s", c.standing_start_rate_per_s);
   visit("mode_speed_spread_mps2", c.mode_speed_spread_mps2);
   visit("mode_speed_variants", c.mode_speed_variants);

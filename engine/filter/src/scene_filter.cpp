@@ -286,7 +286,8 @@ void SceneFilter::Impl::weightAndResampleBlocked(double t_s, const std::vector<k
     ++diag.resampling_blocks;
     diag.largest_block_agents = std::max(diag.largest_block_agents, block.size());
     kernels::blockLogWeights(store, z, sigma, cfg.likelihood_power, block, block_log_w);
-    if (!std::isfinite(kernels::normalizeLogWeights(block_log_w))) {
+    const bool collapsed = !std::isfinite(kernels::normalizeLogWeights(block_log_w));
+    if (collapsed) {
       ++diag.weight_collapses;
       std::string who;
       for (AgentTrack& a : agents)
@@ -310,6 +311,7 @@ void SceneFilter::Impl::weightAndResampleBlocked(double t_s, const std::vector<k
     for (std::size_t i = 1; i < block.size(); ++i)
       std::copy_n(agent_ancestors.begin() + static_cast<std::ptrdiff_t>(std::size_t{block.front()} * n), n,
                   agent_ancestors.begin() + static_cast<std::ptrdiff_t>(std::size_t{block[i]} * n));
+    if (cfg.nested_resampling && block.size() > 1 && !collapsed) nestOwnDraws(block, z, sigma);
     ms_resample += msSince(t1);
   }
   const auto t2 = Clock::now();
@@ -323,6 +325,61 @@ void SceneFilter::Impl::weightAndResampleBlocked(double t_s, const std::vector<k
   scratch = store;
   joint_source = &scratch;
   diag.ms_resample = ms_resample + msSince(t3);
+}
+
+// Nested resampling of a block (cfg.nested_resampling), after its joint draw: the joint draw has
+// chosen each new particle's passing orders among the block's agents (its class: the agents'
+// relevant order bits about each other) by the block's likelihood. Each measured agent's route and
+// state are then redrawn by its own likelihood among the particles of the same class, so that a
+// partner's measurement weighs on the orders but not on this agent's route. Within a class the
+// new particles, in index order, take the class's own systematic draw in index order (one uniform
+// per agent and class), so that where an agent's own weights equal the block's the draw stays close
+// to the joint one. Orders stay consistent: every agent's ancestor lies in the same class.
+void SceneFilter::Impl::nestOwnDraws(const std::vector<std::uint32_t>& block,
+                                     const std::vector<kernels::AgentMeasurement>& z,
+                                     const kernels::MeasurementSigma& sigma) {
+  const std::size_t n = N(), m = block.size();
+  ManeuverBits block_mask = 0;
+  for (const std::uint32_t slot : block) block_mask |= ManeuverBits{1} << slot;
+  std::vector<ManeuverBits> mask(m, 0);
+  for (std::size_t i = 0; i < m; ++i)
+    for (const AgentTrack& a : agents)
+      if (a.slot == block[i]) mask[i] = a.relevant_any & block_mask;
+  // The classes: particles sorted by their order bits (then by index), numbered in that order.
+  const auto bits = [&](std::uint32_t p, std::size_t i) { return store.maneuver[store.at(block[i], p)] & mask[i]; };
+  const auto differ = [&](std::uint32_t p, std::uint32_t q) {
+    for (std::size_t i = 0; i < m; ++i)
+      if (bits(p, i) != bits(q, i)) return true;
+    return false;
+  };
+  nested_order.resize(n);
+  for (std::size_t p = 0; p < n; ++p) nested_order[p] = static_cast<std::uint32_t>(p);
+  std::sort(nested_order.begin(), nested_order.end(), [&](std::uint32_t p, std::uint32_t q) {
+    for (std::size_t i = 0; i < m; ++i)
+      if (bits(p, i) != bits(q, i)) return bits(p, i) < bits(q, i);
+    return p < q;
+  });
+  nested_class.resize(n);
+  std::uint32_t classes = 0;
+  for (std::size_t r = 0; r < n; ++r) {
+    if (r == 0 || differ(nested_order[r], nested_order[r - 1])) ++classes;
+    nested_class[nested_order[r]] = classes - 1;
+  }
+  if (classes == n) return;  // every class a single particle: the joint draw is the only one
+  // The joint draw, shared by the block's rows; each measured agent's row is redrawn from it.
+  nested_joint.assign(agent_ancestors.begin() + static_cast<std::ptrdiff_t>(std::size_t{block.front()} * n),
+                      agent_ancestors.begin() + static_cast<std::ptrdiff_t>(std::size_t{block.front()} * n + n));
+  nested_u.resize(classes);
+  evidence_log_w.resize(n);
+  for (const std::uint32_t slot : block) {
+    if (!z[slot].present) continue;
+    const std::uint32_t own[1] = {slot};
+    kernels::blockLogWeights(store, z, sigma, cfg.likelihood_power, own, evidence_log_w);
+    for (std::uint32_t c = 0; c < classes; ++c)
+      nested_u[c] = 1.0 - RandomStream(cfg.seed, RandomPurpose::Resample, step, 0x60000000u + slot, c).uniform();
+    kernels::nestedSystematicResample(nested_class, nested_joint, evidence_log_w, nested_u,
+                                      std::span<std::uint32_t>(agent_ancestors.data() + std::size_t{slot} * n, n));
+  }
 }
 
 // Diagnostics of blocked resampling: each measured agent's route marginal before the weights,

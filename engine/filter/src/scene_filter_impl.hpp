@@ -93,6 +93,10 @@ struct SceneFilter::Impl {
   std::vector<double> block_log_w;
   // recordRouteEvidence: log weights, and the block's, the prior's and one agent's own weights.
   std::vector<double> evidence_log_w, evidence_w_block, evidence_w_prior, evidence_w_own;
+  // nestOwnDraws: the particles sorted by their orders, each one's class, the joint draw, and one
+  // uniform per class.
+  std::vector<std::uint32_t> nested_order, nested_class, nested_joint;
+  std::vector<double> nested_u;
 
   Impl(std::shared_ptr<const Map> m, FilterConfig c)
       : map(std::move(m)), cfg(std::move(c)),
@@ -121,6 +125,8 @@ struct SceneFilter::Impl {
   std::vector<std::vector<std::uint32_t>> resamplingBlocks() const;
   void recordRouteEvidence(const std::vector<std::uint32_t>& block, const std::vector<kernels::AgentMeasurement>& z,
                            const kernels::MeasurementSigma& sigma);
+  void nestOwnDraws(const std::vector<std::uint32_t>& block, const std::vector<kernels::AgentMeasurement>& z,
+                    const kernels::MeasurementSigma& sigma);
 
   // route_hypotheses.cpp: route hypotheses (search, continuation s_r, rejuvenation) and the tables.
   LaneMatchOptions matchOptions() const;

@@ -35,6 +35,18 @@ double effectiveSampleSize(std::span<const double> normalized_log_w);
 /// is zero or not finite.
 void systematicResample(std::span<const double> normalized_log_w, double u0, std::span<std::uint32_t> ancestors);
 
+/// Nested systematic resampling: the particles fall into classes (class_of[p] < C for each of the
+/// N particles), and a joint draw has already chosen N ancestors (joint[i] < N). Each new particle i
+/// gets an ancestor of the same class as joint[i], drawn by the own weights: the new particles of
+/// class c, in index order, take the systematic draw (offset u0[c] in [0, 1)) of as many ancestors
+/// from class c's members (in index order) weighted by own_log_w (any scale; NaN counts as -inf).
+/// So every class keeps the joint draw's count, and within a class the own weights decide. A class
+/// whose own weights are all zero keeps the joint draw there. Serial; writes out (N entries).
+/// Throws std::invalid_argument on mismatched sizes or out-of-range classes or ancestors.
+void nestedSystematicResample(std::span<const std::uint32_t> class_of, std::span<const std::uint32_t> joint,
+                              std::span<const double> own_log_w, std::span<const double> u0,
+                              std::span<std::uint32_t> out);
+
 /// The shared inverse-CDF routine: given a non-decreasing CDF (last entry ~1) and sorted positions
 /// in [0, 1), writes for every position the first index whose CDF exceeds it. Positions at or past
 /// the last CDF value (rounding can leave it slightly below 1) get the first index attaining that

@@ -62,6 +62,11 @@ struct FilterConfig {
   /// ESS that of a small scene. Passing orders stay consistent within a block; agents in different
   /// blocks are independent in the particle set (a block particle filter).
   bool blocked_resampling = false;
+  /// With blocked_resampling: a block's passing orders are drawn by its agents' joint likelihood,
+  /// then each agent's route and state by its own likelihood among the particles that hold the
+  /// same orders (nested resampling), so that a partner's measurement weighs on the orders but not
+  /// directly on this agent's route. false: the whole block is drawn jointly.
+  bool nested_resampling = false;
   /// Predictions: a standing agent (v < 0.5 m/s at t0) starts moving at this rate (1/s, exponential
   /// waiting time, fitted from recordings); each of its modes is split into "waits" (stays for the
   /// whole horizon, P = exp(-rate T)) and the model's rollout. 0 = no split (the paper).
