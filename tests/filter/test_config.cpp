@@ -175,6 +175,7 @@ TEST(Config, FittedPresetIsTheCommittedOutputOfInterplayFit) {
   // The options the fit and its start turn on are on. (With blocked resampling and the maneuver
   // horizon the fit's tempering grid picks the full likelihood, power 1.)
   EXPECT_TRUE(p.blocked_resampling);
+  EXPECT_TRUE(p.nested_resampling);
   EXPECT_GT(p.maneuver_horizon_s, 0.0);
   EXPECT_TRUE(p.action.gap_acceptance);
   EXPECT_GT(p.likelihood_power, 0.0);

@@ -459,14 +459,15 @@ FilterConfig preset(std::string_view name) {
   if (name == "fitted") {
     // Fitted by `interplay fit` to the shared INTERACTION training recordings (EP0 000, 005, 006,
     // 007 and FT 001, 005-014; EP0 001 and FT 000 kept out for validation), starting from
-    // `interaction` with blocked resampling, a 2 s maneuver horizon, gap acceptance, five speed
-    // variants and modes joined within 0.5 m (docs/fit_start.json): docs/fit.md has the command,
+    // `interaction` with blocked and nested resampling, a 2 s maneuver horizon, gap acceptance,
+    // five speed variants and modes joined within 0.5 m (docs/fit_start.json): docs/fit.md has the command,
     // docs/fitted_config.json the output, which a test checks equals this preset. The default of
     // `interplay eval`. The two headways are chosen by the fit's replay grids (the ML-FDE at 3 s of
     // filter replays), the other action values by the likelihood of the recorded actions.
     config = preset("interaction");
     config.preset = "fitted";
     config.blocked_resampling = true;
+    config.nested_resampling = true;
     config.maneuver_horizon_s = 2.0;
     config.action.gap_acceptance = true;
     config.action.yield_time_gap_s = 1.920506299924435e-06;
