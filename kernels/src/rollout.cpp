@@ -3,31 +3,41 @@
 #include "interplay/kernels/action_bounds.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 
 namespace interplay::kernels {
 
 RolloutResult rollout(const ParticleStore& start, ParticleStore& scratch, const SceneTables& tables,
                       const PropagateParams& params, std::size_t steps, std::span<const FixedPlan> fixed) {
-  const std::size_t K = start.agents();
+  ParticleStore cur = start;  // one particle: a small copy
+  return rolloutFrom(cur, scratch, tables, params, steps, fixed);
+}
+
+RolloutResult rolloutFrom(ParticleStore& cur, ParticleStore& scratch, const SceneTables& tables,
+                          const PropagateParams& params, std::size_t steps, std::span<const FixedPlan> fixed) {
+  const std::size_t K = cur.agents();
+  if (K > kMaxAgents)
+    throw std::invalid_argument("rollout: " + std::to_string(K) + " agents, at most " + std::to_string(kMaxAgents));
   RolloutResult out;
   out.steps = steps;
   out.states.resize(K * steps);
   out.left_route.assign(K, 0);
   out.explanation.assign(K * steps, Explanation{});
-  ParticleStore cur = start;  // one particle: a small copy
   const ActionParams& ap = params.action;
   const double offset = ap.rollout_sigma_factor * ap.sigma_accel_mps2;
   // The agents' action at the start, towards which nothing relaxes: it fades out.
-  std::vector<double> start_accel(K, 0.0), start_yaw(K, 0.0);
+  std::array<double, kMaxAgents> start_accel{}, start_yaw{};
   // Each agent's heading cosine and sine, carried from one step's integrateTurned to the next
   // step's lane keeping (a rotation per step, no sincos); valid[i] = 0: from the heading.
-  std::vector<double> heading_cos(K, 1.0), heading_sin(K, 0.0);
-  std::vector<std::uint8_t> valid(K, 0);
+  std::array<double, kMaxAgents> heading_cos{}, heading_sin{};
+  std::array<std::uint8_t, kMaxAgents> valid{};
   for (std::size_t i = 0; i < K; ++i) {
-    const double a0 = start.accel[start.at(i, 0)], w0 = start.yaw_rate[start.at(i, 0)];
+    const double a0 = cur.accel[cur.at(i, 0)], w0 = cur.yaw_rate[cur.at(i, 0)];
     start_accel[i] = std::isfinite(a0) ? std::clamp(a0, ap.accel_min_mps2, ap.accel_max_mps2) : 0.0;
     start_yaw[i] = std::isfinite(w0) ? std::clamp(w0, -ap.yaw_rate_max_rps, ap.yaw_rate_max_rps) : 0.0;
   }

@@ -356,6 +356,26 @@ TEST(Rollout, StartsWithTheMeasuredActionAndRelaxesToTheModel) {
   }
 }
 
+TEST(Rollout, SteppingTheStartInPlaceGivesTheSameFuture) {
+  // rolloutFrom steps its start instead of a copy (the predictor's reuse of its stores): the same
+  // states and explanations as rollout, bit for bit.
+  Scene sc(1);
+  ParticleStore start(3, 1), scratch(3, 1), scratch2(3, 1);
+  sc.store.copyParticleTo(start, 0, 0);
+  PropagateParams p = sc.params;
+  p.action.rollout_accel_relax_s = 1.0;
+  const RolloutResult copied = rollout(start, scratch, sc.tables, p, 40);
+  ParticleStore consumed = start;
+  const RolloutResult in_place = rolloutFrom(consumed, scratch2, sc.tables, p, 40);
+  ASSERT_EQ(copied.states.size(), in_place.states.size());
+  EXPECT_EQ(0, std::memcmp(copied.states.data(), in_place.states.data(), copied.states.size() * sizeof(Kinematics)));
+  EXPECT_EQ(copied.left_route, in_place.left_route);
+  for (std::size_t k = 0; k < copied.explanation.size(); ++k) {
+    EXPECT_EQ(copied.explanation[k].kind, in_place.explanation[k].kind) << k;
+    EXPECT_EQ(copied.explanation[k].accel, in_place.explanation[k].accel) << k;
+  }
+}
+
 TEST(Propagate, AStopLinesOwnHeadwayBrakesEarlierThereAndNowhereElse) {
   // Two roads at an all-way stop, the line at x = -5; a vehicle 40 m before it at 8 m/s, and a slower
   // leader 20 m ahead of it. With a stop line headway of 3 s instead of T_d the line's IDM bound

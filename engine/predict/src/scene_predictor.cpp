@@ -377,7 +377,7 @@ ScenePrediction ScenePredictor::predictJoint(const PredictOptions& options) cons
         }
         kernels::PropagateParams p = pp;
         p.maneuver_known = known.data();
-        results[c] = kernels::rollout(start, scratch, tables, p, steps, fixed);
+        results[c] = kernels::rolloutFrom(start, scratch, tables, p, steps, fixed);
       }
     });
   });

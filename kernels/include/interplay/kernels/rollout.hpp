@@ -36,4 +36,10 @@ struct RolloutResult {
 RolloutResult rollout(const ParticleStore& start, ParticleStore& scratch, const SceneTables& tables,
                       const PropagateParams& params, std::size_t steps, std::span<const FixedPlan> fixed = {});
 
+/// The same from `start`, which it steps in place instead of copying (for callers that reset it
+/// for every rollout): afterwards `start` and `scratch` hold intermediate states. At most
+/// kMaxAgents agents (std::invalid_argument otherwise).
+RolloutResult rolloutFrom(ParticleStore& start, ParticleStore& scratch, const SceneTables& tables,
+                          const PropagateParams& params, std::size_t steps, std::span<const FixedPlan> fixed = {});
+
 }  // namespace interplay::kernels
