@@ -302,7 +302,7 @@ void nestedSystematicResample(std::span<const std::uint32_t> class_of, std::span
                               std::span<std::uint32_t> out) {
   const std::size_t n = class_of.size(), classes = u0.size();
   if (joint.size() != n || own_log_w.size() != n || out.size() != n)
-    throw std::invalid_argument("nestedSystematicResample: " + std::to_string(n) + " classes, " +
+    throw std::invalid_argument("nestedSystematicResample: " + std::to_string(n) + " class ids, " +
                                 std::to_string(joint.size()) + " joint ancestors, " + std::to_string(own_log_w.size()) +
                                 " weights and " + std::to_string(out.size()) + " outputs");
   if (n > std::numeric_limits<std::uint32_t>::max())
