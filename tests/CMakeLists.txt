@@ -50,6 +50,7 @@ interplay_test_suite(filter USES filter SOURCES
   test_propagate.cpp
   reference_propagate.cpp
   test_related_agents.cpp
+  test_scene_tables_cache.cpp
   test_scene_filter.cpp)
 interplay_test_suite(predict USES predict SOURCES
   test_trajectory.cpp

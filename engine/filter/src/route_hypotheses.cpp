@@ -166,13 +166,24 @@ void SceneFilter::Impl::rebuildTables() {
   if (key == tables_key && tables.agents == slot_used.size()) return;
   tables_key = std::move(key);
   std::vector<detail::SlotRoutes> slots(slot_used.size());
-  extended.assign(slot_used.size(), {});
+  // Only slots whose route set changed are extended again (versions are never reused; 0 = none),
+  // and the cache computes only their profiles and pairs.
+  extended.resize(slot_used.size());
+  std::vector<std::uint64_t> version(slot_used.size(), 0);
+  extended_version.resize(slot_used.size(), 0);
   for (const AgentTrack& a : agents) {
-    for (const Route& r : a.routes)
-      extended[a.slot].push_back(extendRoute(*map, r, r.start_s_m + std::max(detail::kTableLookahead_m, cfg.route_horizon_m)));
+    version[a.slot] = a.routes_version;
+    if (extended_version[a.slot] != a.routes_version) {
+      extended[a.slot].clear();
+      for (const Route& r : a.routes)
+        extended[a.slot].push_back(extendRoute(*map, r, r.start_s_m + std::max(detail::kTableLookahead_m, cfg.route_horizon_m)));
+    }
     slots[a.slot] = {a.initialised, a.z.length_m, &extended[a.slot]};
   }
-  tables = detail::buildSceneTables(*map, slots, cfg.action);
+  for (std::size_t k = 0; k < slot_used.size(); ++k)
+    if (version[k] == 0) extended[k].clear();
+  extended_version = std::move(version);
+  tables = detail::buildSceneTables(*map, slots, cfg.action, &tables_cache);
 }
 
 }  // namespace interplay

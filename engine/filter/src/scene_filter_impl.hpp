@@ -10,6 +10,7 @@
 // - intentions.cpp: P(R, M) (eq. 1), the marginal intentions and the combinations with their states.
 
 #include "interplay/filter/scene_filter.hpp"
+#include "interplay/filter/scene_tables_build.hpp"
 #include "interplay/kernels/particle_store.hpp"
 #include "interplay/kernels/random.hpp"
 #include "interplay/kernels/scene_tables.hpp"
@@ -66,6 +67,8 @@ struct SceneFilter::Impl {
   kernels::SceneTables tables;
   std::vector<AgentTrack> agents;  // in order of first appearance
   std::vector<std::vector<Route>> extended;  // per slot: the route hypotheses extended for the tables
+  std::vector<std::uint64_t> extended_version;  // per slot: the routes_version `extended` was made from
+  detail::SceneTablesCache tables_cache;     // profiles and pair relations of the last build
   std::vector<double> tables_key;            // what the tables were built from (see rebuildTables)
   std::uint64_t next_routes_version = 1;
   std::vector<std::uint8_t> slot_used;

@@ -49,8 +49,81 @@ kernels::RouteProfile makeRouteProfile(const Map& map, const Route& route, const
   return p;
 }
 
+namespace {
+
+// The quick rejection's lane lists of a route: its lanes, and its lanes with every lane that
+// overlaps one of them, each sorted.
+void relationLanes(const Map& map, const Route& r, std::vector<LaneIndex>& lanes, std::vector<LaneIndex>& touch) {
+  lanes = r.lanes;
+  touch = r.lanes;
+  for (LaneIndex l : r.lanes)
+    for (std::uint32_t idx : map.overlapsOf(l)) {
+      const LaneOverlap& ov = map.overlaps()[idx];
+      touch.push_back(ov.a == l ? ov.b : ov.a);
+    }
+  std::sort(lanes.begin(), lanes.end());
+  std::sort(touch.begin(), touch.end());
+}
+
+// Quick rejection: two routes can only relate (identical, merging, diverging or crossing parts)
+// when one drives a lane of the other or a lane overlapping one of the other's lanes. Most route
+// pairs of a large scene do not, and skip relateRoutes.
+bool mayRelate(const std::vector<LaneIndex>& touch_a, const std::vector<LaneIndex>& lanes_b) {
+  std::size_t x = 0, y = 0;
+  while (x < touch_a.size() && y < lanes_b.size()) {
+    if (touch_a[x] == lanes_b[y]) return true;
+    if (touch_a[x] < lanes_b[y]) ++x;
+    else ++y;
+  }
+  return false;
+}
+
+// The conflict areas and shared parts of route a against route b, as the kernels read them.
+void relatePair(const Map& map, const Route& a, const Route& b, std::vector<kernels::ConflictEntry>& conflicts,
+                std::vector<kernels::FollowEntry>& follows) {
+  const RouteRelation rel = relateRoutes(map, a, b);
+  for (const ConflictArea& c : rel.conflicts) {
+    kernels::ConflictEntry e;
+    e.own_entry = c.a_entry_s_m;
+    e.own_exit = c.a_exit_s_m;
+    e.other_entry = c.b_entry_s_m;
+    e.other_exit = c.b_exit_s_m;
+    e.own_priority = c.priority == ConflictPriority::A;
+    e.other_priority = c.priority == ConflictPriority::B;
+    e.own_stop = c.a_entry_s_m;
+    for (const RouteStop& st : a.stops)
+      if (st.s_m <= c.a_entry_s_m + 0.5 && st.s_m >= c.a_entry_s_m - kYieldReach_m) {
+        e.own_stop = std::min(st.s_m, c.a_entry_s_m);
+        if (st.must_stop) e.own_line = std::max(e.own_line, st.s_m);
+      }
+    for (const RouteStop& st : b.stops)
+      if (st.must_stop && st.s_m <= c.b_entry_s_m + 0.5 && st.s_m >= c.b_entry_s_m - kYieldReach_m)
+        e.other_line = std::max(e.other_line, st.s_m);
+    conflicts.push_back(e);
+  }
+  for (const RoutePart& part : rel.parts)
+    if (part.kind == RelationKind::Identical) follows.push_back({part.a_begin_s_m, part.a_end_s_m, part.b_begin_s_m});
+}
+
+template <class Map_>
+void dropUnused(Map_& m, std::uint64_t build) {
+  for (auto it = m.begin(); it != m.end();) it = it->second.used == build ? std::next(it) : m.erase(it);
+}
+
+}  // namespace
+
 kernels::SceneTables buildSceneTables(const Map& map, const std::vector<SlotRoutes>& slots,
-                                      const kernels::ActionParams& params) {
+                                      const kernels::ActionParams& params, SceneTablesCache* cache) {
+  if (cache != nullptr) {
+    if (cache->map != &map || !(cache->params == params)) {
+      cache->routes.clear();
+      cache->pairs.clear();
+      cache->map = &map;
+      cache->params = params;
+    }
+    ++cache->build;
+    cache->route_hits = cache->route_misses = cache->pair_hits = cache->pair_misses = 0;
+  }
   kernels::SceneTables t;
   const std::size_t K = slots.size();
   t.agents = K;
@@ -58,44 +131,40 @@ kernels::SceneTables buildSceneTables(const Map& map, const std::vector<SlotRout
   t.length_m.assign(K, 4.5);
   t.route_begin.assign(K, 0);
   t.route_count.assign(K, 0);
+  // Per route of the tables: the quick rejection's lane lists, and its id in the cache.
+  std::vector<std::vector<LaneIndex>> lanes_of, touch_of;
+  std::vector<std::uint32_t> id_of;
   for (std::size_t i = 0; i < K; ++i) {
     t.active[i] = slots[i].active ? 1 : 0;
     t.length_m[i] = slots[i].length_m;
     t.route_begin[i] = static_cast<std::uint32_t>(t.routes.size());
     if (slots[i].routes == nullptr) continue;
     t.route_count[i] = static_cast<std::uint16_t>(slots[i].routes->size());
-    for (const Route& r : *slots[i].routes) t.routes.push_back(makeRouteProfile(map, r, params));
-  }
-  // Quick rejection: two routes can only relate (identical, merging, diverging or crossing parts)
-  // when one drives a lane of the other or a lane overlapping one of the other's lanes. Most route
-  // pairs of a large scene do not, and skip relateRoutes.
-  std::vector<std::vector<LaneIndex>> lanes_of, touch_of;
-  for (std::size_t i = 0; i < K; ++i) {
-    if (slots[i].routes == nullptr) continue;
     for (const Route& r : *slots[i].routes) {
-      std::vector<LaneIndex> lanes = r.lanes, touch = r.lanes;
-      for (LaneIndex l : r.lanes)
-        for (std::uint32_t idx : map.overlapsOf(l)) {
-          const LaneOverlap& ov = map.overlaps()[idx];
-          touch.push_back(ov.a == l ? ov.b : ov.a);
-        }
-      std::sort(lanes.begin(), lanes.end());
-      std::sort(touch.begin(), touch.end());
-      lanes_of.push_back(std::move(lanes));
-      touch_of.push_back(std::move(touch));
+      if (cache == nullptr) {
+        t.routes.push_back(makeRouteProfile(map, r, params));
+        lanes_of.emplace_back();
+        touch_of.emplace_back();
+        relationLanes(map, r, lanes_of.back(), touch_of.back());
+        continue;
+      }
+      auto [it, fresh] = cache->routes.try_emplace(SceneTablesCache::RouteKey{r.lanes, r.start_s_m});
+      SceneTablesCache::CachedRoute& c = it->second;
+      if (fresh) {
+        c.id = cache->next_id++;
+        c.profile = makeRouteProfile(map, r, params);
+        relationLanes(map, r, c.lanes_sorted, c.touch_sorted);
+        ++cache->route_misses;
+      } else {
+        ++cache->route_hits;
+      }
+      c.used = cache->build;
+      t.routes.push_back(c.profile);
+      lanes_of.push_back(c.lanes_sorted);
+      touch_of.push_back(c.touch_sorted);
+      id_of.push_back(c.id);
     }
   }
-  auto mayRelate = [&](std::size_t qa, std::size_t qb) {
-    const auto& a = touch_of[qa];
-    const auto& b = lanes_of[qb];
-    std::size_t x = 0, y = 0;
-    while (x < a.size() && y < b.size()) {
-      if (a[x] == b[y]) return true;
-      if (a[x] < b[y]) ++x;
-      else ++y;
-    }
-    return false;
-  };
   t.pair_begin.assign(K * K, 0);
   for (std::size_t i = 0; i < K; ++i) {
     for (std::size_t j = 0; j < K; ++j) {
@@ -104,47 +173,39 @@ kernels::SceneTables buildSceneTables(const Map& map, const std::vector<SlotRout
       const auto& ri = *slots[i].routes;
       const auto& rj = *slots[j].routes;
       for (std::size_t ka = 0; ka < ri.size(); ++ka) {
-        const Route& a = ri[ka];
+        const std::size_t qa = t.route_begin[i] + ka;
         for (std::size_t kb = 0; kb < rj.size(); ++kb) {
-          const Route& b = rj[kb];
+          const std::size_t qb = t.route_begin[j] + kb;
           kernels::PairSlice slice;
           slice.conflict_begin = static_cast<std::uint32_t>(t.conflicts.size());
           slice.follow_begin = static_cast<std::uint32_t>(t.follows.size());
-          if (!mayRelate(t.route_begin[i] + ka, t.route_begin[j] + kb)) {
-            t.pairs.push_back(slice);
-            continue;
-          }
-          const RouteRelation rel = relateRoutes(map, a, b);
-          slice.conflict_begin = static_cast<std::uint32_t>(t.conflicts.size());
-          for (const ConflictArea& c : rel.conflicts) {
-            kernels::ConflictEntry e;
-            e.own_entry = c.a_entry_s_m;
-            e.own_exit = c.a_exit_s_m;
-            e.other_entry = c.b_entry_s_m;
-            e.other_exit = c.b_exit_s_m;
-            e.own_priority = c.priority == ConflictPriority::A;
-            e.other_priority = c.priority == ConflictPriority::B;
-            e.own_stop = c.a_entry_s_m;
-            for (const RouteStop& st : a.stops)
-              if (st.s_m <= c.a_entry_s_m + 0.5 && st.s_m >= c.a_entry_s_m - kYieldReach_m) {
-                e.own_stop = std::min(st.s_m, c.a_entry_s_m);
-                if (st.must_stop) e.own_line = std::max(e.own_line, st.s_m);
+          if (mayRelate(touch_of[qa], lanes_of[qb])) {
+            if (cache == nullptr) {
+              relatePair(map, ri[ka], rj[kb], t.conflicts, t.follows);
+            } else {
+              auto [it, fresh] = cache->pairs.try_emplace({id_of[qa], id_of[qb]});
+              SceneTablesCache::CachedPair& c = it->second;
+              if (fresh) {
+                relatePair(map, ri[ka], rj[kb], c.conflicts, c.follows);
+                ++cache->pair_misses;
+              } else {
+                ++cache->pair_hits;
               }
-            for (const RouteStop& st : b.stops)
-              if (st.must_stop && st.s_m <= c.b_entry_s_m + 0.5 && st.s_m >= c.b_entry_s_m - kYieldReach_m)
-                e.other_line = std::max(e.other_line, st.s_m);
-            t.conflicts.push_back(e);
+              c.used = cache->build;
+              t.conflicts.insert(t.conflicts.end(), c.conflicts.begin(), c.conflicts.end());
+              t.follows.insert(t.follows.end(), c.follows.begin(), c.follows.end());
+            }
           }
           slice.conflict_count = static_cast<std::uint32_t>(t.conflicts.size()) - slice.conflict_begin;
-          slice.follow_begin = static_cast<std::uint32_t>(t.follows.size());
-          for (const RoutePart& part : rel.parts)
-            if (part.kind == RelationKind::Identical)
-              t.follows.push_back({part.a_begin_s_m, part.a_end_s_m, part.b_begin_s_m});
           slice.follow_count = static_cast<std::uint32_t>(t.follows.size()) - slice.follow_begin;
           t.pairs.push_back(slice);
         }
       }
     }
+  }
+  if (cache != nullptr) {
+    dropUnused(cache->routes, cache->build);
+    dropUnused(cache->pairs, cache->build);
   }
   kernels::finalizeSceneTables(t, params);
   return t;

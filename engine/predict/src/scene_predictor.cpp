@@ -319,7 +319,9 @@ ScenePrediction ScenePredictor::predictJoint(const PredictOptions& options) cons
         extended[slot].push_back(extendRoute(*map_, r, r.start_s_m + min_length[slot]));
       slots[slot] = {true, filter_.tables().length_m[slot], &extended[slot]};
     }
-    rollout_tables_ = std::make_shared<const kernels::SceneTables>(detail::buildSceneTables(*map_, slots, cfg.action));
+    if (!rollout_cache_) rollout_cache_ = std::make_shared<detail::SceneTablesCache>();
+    rollout_tables_ =
+        std::make_shared<const kernels::SceneTables>(detail::buildSceneTables(*map_, slots, cfg.action, rollout_cache_.get()));
     rollout_key_ = std::move(key);
   }
   const kernels::SceneTables& tables = *rollout_tables_;

@@ -75,6 +75,8 @@ struct ActionParams {
   /// passed its own (ConflictEntry::own_line), first come, first served otherwise; false (the
   /// paper's rule) = first come, first served by the times to the area at the current speeds.
   bool all_way_stop_turns = false;
+
+  bool operator==(const ActionParams&) const = default;
 };
 
 /// An acceleration range [min, max].

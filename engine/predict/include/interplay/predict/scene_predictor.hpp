@@ -21,6 +21,10 @@
 
 namespace interplay {
 
+namespace detail {
+struct SceneTablesCache;
+}
+
 /// Writes a combination's mean state into particle 0 of `start` (one particle, the filter's agent
 /// slots) and which passing orders are hypotheses into `known` (one entry per slot): the start of
 /// its rollout.
@@ -79,6 +83,9 @@ class ScenePredictor : public Predictor {
   /// start positions, extension lengths): reused while the route sets stay the same.
   mutable std::vector<double> rollout_key_;
   mutable std::shared_ptr<const kernels::SceneTables> rollout_tables_;
+  /// What those builds computed (route profiles, pair relations): a rebuild after one agent's
+  /// route set changed computes only that agent's.
+  mutable std::shared_ptr<detail::SceneTablesCache> rollout_cache_;
 };
 
 }  // namespace interplay
