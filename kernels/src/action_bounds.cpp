@@ -141,8 +141,14 @@ ActionBounds actionBounds(const ParticleStore& in, const SceneTables& tables, co
             b.conflict_min_at = ce.own_entry;
           }
         } else {
+          // At a merge, once the other is ahead when both are moved along their routes to the
+          // merge point, it is a leader to follow through the merge (merge_following); before
+          // that, and at a crossing, the agent keeps out of the area until the other has left it.
+          const double merge_gap = ce.own_exit - front - (ce.other_exit - (sj - half_j));
           const double d_stop = std::min(ce.own_stop - front, d_entry);
-          const double bound = passAfterBound(v, d_entry, d_stop, vj, d_exit_j, gap_s);
+          const double bound = ce.merge && ap.merge_following && merge_gap > 0.0
+                                   ? idmAcceleration(v, v_lim, merge_gap, vj, ap)
+                                   : passAfterBound(v, d_entry, d_stop, vj, d_exit_j, gap_s);
           if (bound < b.conflict_max) {
             b.conflict_max = bound;
             b.conflict_max_other = static_cast<int>(j);

@@ -86,8 +86,13 @@ kernels::ActionBounds referenceBounds(const ParticleStore& in, const ReferenceSc
           double stop = c.a_entry_s_m;
           for (const RouteStop& st : r.stops)
             if (st.s_m <= c.a_entry_s_m + 0.5 && st.s_m >= c.a_entry_s_m - 15.0) stop = std::min(st.s_m, c.a_entry_s_m);
-          b.conflict_max = std::min(b.conflict_max,
-                                    passAfterBound(v, d_entry, std::min(stop - s - half, d_entry), vj, d_exit_j, gap));
+          // A merge with merge_following: the other, once ahead at the merge point, is a leader.
+          const double merge_gap = (c.a_exit_s_m - (s + half)) - (c.b_exit_s_m - (sj - half_j));
+          if (c.kind == RelationKind::Merging && ap.merge_following && merge_gap > 0.0)
+            b.conflict_max = std::min(b.conflict_max, idmAcceleration(v, v_lim, merge_gap, vj, ap));
+          else
+            b.conflict_max = std::min(b.conflict_max,
+                                      passAfterBound(v, d_entry, std::min(stop - s - half, d_entry), vj, d_exit_j, gap));
         }
       }
     }

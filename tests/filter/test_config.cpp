@@ -80,6 +80,7 @@ void expectSame(const FilterConfig& a, const FilterConfig& b) {
   EXPECT_EQ(x.interactions, y.interactions);
   EXPECT_EQ(x.gap_acceptance, y.gap_acceptance);
   EXPECT_EQ(x.all_way_stop_turns, y.all_way_stop_turns);
+  EXPECT_EQ(x.merge_following, y.merge_following);
   EXPECT_EQ(x.rollout_sigma_factor, y.rollout_sigma_factor);
   EXPECT_EQ(x.sampling_sigma_factor, y.sampling_sigma_factor);
   EXPECT_EQ(x.desired_speed_factor, y.desired_speed_factor);
@@ -143,6 +144,7 @@ FilterConfig everythingChanged() {
   a.interactions = true;
   a.gap_acceptance = true;
   a.all_way_stop_turns = true;
+  a.merge_following = true;
   a.rollout_sigma_factor = 0.25;
   a.sampling_sigma_factor = 0.4;
   a.desired_speed_factor = 1.3;
@@ -318,7 +320,7 @@ TEST(Config, RoundTripOfAModifiedConfiguration) {
 TEST(Config, ToJsonWritesEveryKey) {
   const nlohmann::json j = nlohmann::json::parse(toJson(FilterConfig{}));
   EXPECT_EQ(j.size(), 1u + 20u + 1u + 3u);  // preset, 20 scalars, action, 3 sigma groups
-  EXPECT_EQ(j.at("action").size(), 30u);
+  EXPECT_EQ(j.at("action").size(), 31u);
   for (const char* group : {"process_noise", "measurement_noise", "initial_noise"}) {
     EXPECT_EQ(j.at(group).size(), 4u) << group;
     for (const char* key : {"x_m", "y_m", "theta_rad", "v_mps"}) EXPECT_TRUE(j.at(group).contains(key));

@@ -311,6 +311,86 @@ TEST(Propagate, PriorityAgentsAreNotBoundByConflicts) {
   }
 }
 
+TEST(Propagate, MergeFollowingAgreesWithTheScalarReferenceAndChangesOnlyMerges) {
+  // Merge following on: the kernel and the reference agree, some particles' bounds change (the
+  // scene's turns merge into the others' exit lanes), and those that change were bound by a
+  // conflict before.
+  Scene sc(256), plain(256);
+  sc.params.action.merge_following = true;
+  std::size_t changed = 0;
+  for (std::size_t n = 0; n < 256; ++n)
+    for (std::size_t i = 0; i < 3; ++i) {
+      const ActionBounds fast = actionBounds(sc.store, sc.tables, sc.params, i, n);
+      expectBoundsEqual(fast, test::referenceBounds(sc.store, sc.ref, sc.params, i, n), "particle " + std::to_string(n));
+      const ActionBounds base = actionBounds(plain.store, plain.tables, plain.params, i, n);
+      EXPECT_EQ(fast.conflict_min, base.conflict_min) << "passing before is unchanged";
+      EXPECT_EQ(fast.preceding, base.preceding);
+      if (fast.conflict_max != base.conflict_max) {
+        ++changed;
+        EXPECT_LT(base.conflict_max, kInf) << "particle " << n;
+      }
+    }
+  EXPECT_GT(changed, 5u) << "the scene must exercise merges";
+  ParticleStore fast(3, 256), slow(3, 256);
+  propagate(sc.store, fast, sc.tables, sc.params);
+  test::referencePropagate(sc.store, slow, sc.ref, sc.params);
+  for (std::size_t q = 0; q < 3 * 256; ++q) EXPECT_NEAR(fast.accel[q], slow.accel[q], 1e-12) << q;
+}
+
+TEST(Propagate, MergingAfterALeaderAheadIsFollowingItNotWaitingForTheAreaToClear) {
+  // V0 (from the south) turns right into V1's eastbound exit lane; V1 goes straight, 5 m before the
+  // merge point, V0 15 m before it, both at 8 m/s, V0 after V1. Projected to the merge point V1 is
+  // ahead: with merge following V0's bound is the IDM law behind a leader at that gap; without it,
+  // V0 must stay out of the merging area until V1 has left it, which asks for more braking.
+  Scene sc(1);
+  const std::size_t n = 0;
+  const std::size_t i0 = sc.store.at(0, n), i1 = sc.store.at(1, n), i2 = sc.store.at(2, n);
+  sc.store.route[i2] = ParticleStore::kNoRoute;
+  int k0 = -1, k1 = -1;
+  const ConflictEntry* merge = nullptr;
+  for (std::size_t a = 0; a < sc.routes[0].size() && merge == nullptr; ++a)
+    for (std::size_t b = 0; b < sc.routes[1].size() && merge == nullptr; ++b) {
+      const PairSlice& slice = sc.tables.pair(0, a, 1, b);
+      for (std::uint32_t c = 0; c < slice.conflict_count; ++c)
+        if (sc.tables.conflicts[slice.conflict_begin + c].merge) {
+          merge = &sc.tables.conflicts[slice.conflict_begin + c];
+          k0 = static_cast<int>(a);
+          k1 = static_cast<int>(b);
+        }
+    }
+  ASSERT_NE(merge, nullptr) << "the scene has a merge of V0 and V1";
+  ASSERT_FALSE(merge->own_priority);
+  sc.store.route[i0] = static_cast<std::uint16_t>(k0);
+  sc.store.route[i1] = static_cast<std::uint16_t>(k1);
+  sc.store.route_s[i0] = merge->own_exit - 15.0;
+  sc.store.route_s[i1] = merge->other_exit - 5.0;
+  sc.store.v[i0] = sc.store.v[i1] = 8.0;
+  sc.store.maneuver[i0] = 0;  // V0 after V1
+  const ProfilePoint p0 = profilePointAt(sc.tables.route(0, k0), sc.store.route_s[i0]);
+  sc.store.x[i0] = p0.x;
+  sc.store.y[i0] = p0.y;
+  sc.store.theta[i0] = p0.heading;
+  ASSERT_GT(merge->own_entry, sc.store.route_s[i0] + 2.25) << "V0 is before the merging area";
+
+  const ActionBounds waits = actionBounds(sc.store, sc.tables, sc.params, 0, n);
+  sc.params.action.merge_following = true;
+  const ActionBounds follows = actionBounds(sc.store, sc.tables, sc.params, 0, n);
+  const double v_lim = sc.map.lane(sc.routes[0][k0].lanes[sc.routes[0][k0].laneAt(sc.store.route_s[i0])]).speed_limit_mps;
+  // Gap: V0's front 15 - 2.25 m before the merge point, V1's rear 5 + 2.25 m before it.
+  EXPECT_DOUBLE_EQ(follows.conflict_max, idmAcceleration(8.0, v_lim, (15.0 - 2.25) - (5.0 + 2.25), 8.0, sc.params.action));
+  EXPECT_EQ(follows.conflict_max_other, 1);
+  EXPECT_LT(waits.conflict_max, follows.conflict_max - 0.5);
+
+  // With V1 behind at the merge point (V0 5 m before it, V1 15 m), V0 must still let it in first:
+  // the area bound, with or without the option.
+  sc.store.route_s[i0] = merge->own_exit - 5.0;
+  sc.store.route_s[i1] = merge->other_exit - 15.0;
+  const ActionBounds behind_on = actionBounds(sc.store, sc.tables, sc.params, 0, n);
+  sc.params.action.merge_following = false;
+  const ActionBounds behind_off = actionBounds(sc.store, sc.tables, sc.params, 0, n);
+  EXPECT_EQ(behind_on.conflict_max, behind_off.conflict_max);
+}
+
 TEST(Propagate, OffMapAgentsMoveWithoutRoutes) {
   Scene sc(32);
   for (std::size_t n = 0; n < 32; ++n) sc.store.route[sc.store.at(0, n)] = ParticleStore::kNoRoute;

@@ -47,7 +47,8 @@ bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
 bool sameConflict(const ConflictEntry& a, const ConflictEntry& b) {
   const double x[] = {a.own_entry, a.own_exit, a.other_entry, a.other_exit, a.own_stop, a.own_line, a.other_line};
   const double y[] = {b.own_entry, b.own_exit, b.other_entry, b.other_exit, b.own_stop, b.own_line, b.other_line};
-  return std::memcmp(x, y, sizeof x) == 0 && a.own_priority == b.own_priority && a.other_priority == b.other_priority;
+  return std::memcmp(x, y, sizeof x) == 0 && a.own_priority == b.own_priority && a.other_priority == b.other_priority &&
+         a.merge == b.merge;
 }
 
 void expectSameTables(const SceneTables& a, const SceneTables& b) {

@@ -84,6 +84,7 @@ void forEachActionField(Target& a, Visit&& visit) {
   visit("interactions", a.interactions);
   visit("gap_acceptance", a.gap_acceptance);
   visit("all_way_stop_turns", a.all_way_stop_turns);
+  visit("merge_following", a.merge_following);
 }
 
 template <class Target, class Visit>

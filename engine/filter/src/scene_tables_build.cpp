@@ -91,6 +91,7 @@ void relatePair(const Map& map, const Route& a, const Route& b, std::vector<kern
     e.own_priority = c.priority == ConflictPriority::A;
     e.other_priority = c.priority == ConflictPriority::B;
     e.own_stop = c.a_entry_s_m;
+    e.merge = c.kind == RelationKind::Merging;
     for (const RouteStop& st : a.stops)
       if (st.s_m <= c.a_entry_s_m + 0.5 && st.s_m >= c.a_entry_s_m - kYieldReach_m) {
         e.own_stop = std::min(st.s_m, c.a_entry_s_m);

@@ -75,6 +75,12 @@ struct ActionParams {
   /// passed its own (ConflictEntry::own_line), first come, first served otherwise; false (the
   /// paper's rule) = first come, first served by the times to the area at the current speeds.
   bool all_way_stop_turns = false;
+  /// Passing after another agent at a merge (the routes go on in one lane): true = follow it
+  /// through the merge as a leader, at the gap the two would have if each were moved along its
+  /// route to the merge point (a virtual leader; the IDM law behind a leader), once it is ahead in
+  /// that sense; false (the paper's conflict area) = keep out of the whole merging area until the
+  /// other has left it, as at a crossing. Not in the paper.
+  bool merge_following = false;
 
   bool operator==(const ActionParams&) const = default;
 };

@@ -52,6 +52,8 @@ struct ConflictEntry {
   double own_stop = 0.0;      ///< where the agent waits when passing after (yield line or entry)
   bool own_priority = false;  ///< the agent has right of way here: no bound
   bool other_priority = false;///< the other has right of way here
+  /// A merge: the two routes go on in one lane from own_exit and other_exit (the merge point) on.
+  bool merge = false;
   /// The mandatory stop line (stop sign, all-way stop) each route has before the area, within the
   /// yield reach; -inf: none. Where neither has right of way, an agent that still has to stop at
   /// its line comes after one that has stopped at or passed its own (the all-way stop's turn).
