@@ -461,9 +461,9 @@ FilterConfig preset(std::string_view name) {
     // Fitted by `interplay fit` to the shared INTERACTION training recordings (EP0 000, 005, 006,
     // 007 and FT 001, 005-014; EP0 001 and FT 000 kept out for validation), starting from
     // `interaction` with blocked and nested resampling, a 2 s maneuver horizon, gap acceptance,
-    // five speed variants and modes joined within 0.5 m (docs/fit_start.json): docs/fit.md has the command,
-    // docs/fitted_config.json the output, which a test checks equals this preset. The default of
-    // `interplay eval`. The two headways are chosen by the fit's replay grids (the ML-FDE at 3 s of
+    // merge following, five speed variants and modes joined within 0.5 m (docs/fit_start.json):
+    // docs/fit.md has the command, docs/fitted_config.json the output, which a test checks
+    // equals this preset. The default of `interplay eval`. The two headways are chosen by the fit's replay grids (the ML-FDE at 3 s of
     // filter replays), the other action values by the likelihood of the recorded actions.
     config = preset("interaction");
     config.preset = "fitted";
@@ -471,28 +471,29 @@ FilterConfig preset(std::string_view name) {
     config.nested_resampling = true;
     config.maneuver_horizon_s = 2.0;
     config.action.gap_acceptance = true;
-    config.action.yield_time_gap_s = 1.920506299924435e-06;
+    config.action.merge_following = true;
+    config.action.yield_time_gap_s = 3.2188788253736966;
     config.likelihood_power = 1.0;
     config.standing_start_rate_per_s = 0.2552805899262642;
-    config.mode_speed_spread_mps2 = 0.7347726745998451;
+    config.mode_speed_spread_mps2 = 0.7207797917661801;
     config.mode_speed_variants = 5;
     config.mode_merge_distance_m = 0.5;
-    config.action.idm_min_gap_m = 0.1289229194866026;
+    config.action.idm_min_gap_m = 0.10000250511575202;
     config.action.idm_time_headway_s = 1.0;
     config.action.stop_line_time_headway_s = 3.0;
-    config.action.idm_accel_mps2 = 0.3069874566622238;
-    config.action.idm_brake_mps2 = -7.980561870076473;
+    config.action.idm_accel_mps2 = 0.2986642923302636;
+    config.action.idm_brake_mps2 = -7.999999999965766;
     config.action.lat_accel_max_mps2 = 14.999999999998645;
-    config.action.conflict_time_gap_s = 0.008019100474365071;
-    config.action.sigma_accel_mps2 = 1.0060583906418539;
+    config.action.conflict_time_gap_s = 0.02094715545696228;
+    config.action.sigma_accel_mps2 = 0.9964547500257087;
     config.action.sigma_yaw_rate_rps = 0.0901390348545601;
     config.action.lookahead_min_m = 1.2403442180450495;
     config.action.lookahead_time_s = 3.9866097453829377;
-    config.action.rollout_sigma_factor = 5.463269552404527e-12;
-    config.action.sampling_sigma_factor = 5.463269552404527e-12;
-    config.action.desired_speed_factor = 1.4574735905757439;
+    config.action.rollout_sigma_factor = 5.768847083143316e-05;
+    config.action.sampling_sigma_factor = 5.768847083143316e-05;
+    config.action.desired_speed_factor = 2.9902187134707106;
     config.action.lateral_offset_time_s = 18.838277363481446;
-    config.action.rollout_accel_relax_s = 0.8164865352125551;
+    config.action.rollout_accel_relax_s = 0.8897806249177445;
     config.action.rollout_yaw_relax_s = 1.186109225500364;
     config.process_noise.x_m = 0.015391041488032312;
     config.process_noise.y_m = 0.014421567045899874;
