@@ -463,8 +463,9 @@ FilterConfig preset(std::string_view name) {
     // `interaction` with blocked and nested resampling, a 2 s maneuver horizon, gap acceptance,
     // merge following, five speed variants and modes joined within 0.5 m (docs/fit_start.json):
     // docs/fit.md has the command, docs/fitted_config.json the output, which a test checks
-    // equals this preset. The default of `interplay eval`. The two headways are chosen by the fit's replay grids (the ML-FDE at 3 s of
-    // filter replays), the other action values by the likelihood of the recorded actions.
+    // equals this preset. The default of `interplay eval`. The two headways are chosen by the
+    // fit's replay grids (the ML-FDE at 3 s of filter replays), the other action values by the
+    // likelihood of the recorded actions.
     config = preset("interaction");
     config.preset = "fitted";
     config.blocked_resampling = true;
